@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test lint typecheck pytest clean
+.PHONY: demo test lint typecheck pytest clean urdf
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,3 +34,8 @@ test: lint typecheck pytest
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
+
+# Regenerate the shipped expanded URDFs from the xacro sources (tests check they match).
+urdf: $(VENV)/.installed
+	$(BIN)/multipreview urdf pa10 > urdf/pa10.urdf
+	$(BIN)/multipreview urdf planar4 > urdf/planar4.urdf
