@@ -169,6 +169,8 @@ class RedundancyChart:
         home: ArrayLike | None = None,
         max_iterations: int = 50,
         tolerance: float = IK_TOLERANCE,
+        restarts: int = 4,
+        seed: int = 0,
     ) -> None:
         """Set up the chart.
 
@@ -179,6 +181,9 @@ class RedundancyChart:
             home: ``(nq,)`` warm start used when a solve gets none [rad]; default zero.
             max_iterations: Newton iterations per solve.
             tolerance: residual norm accepted as solved [m, rad].
+            restarts: further starts tried when the warm start fails (Newton can stall
+                on a joint limit): ``home``, then ones drawn within the limits.
+            seed: seed of the restart draws (fixed per chart: results are reproducible).
 
         Raises:
             FrameError: unknown joint name.
@@ -200,18 +205,20 @@ class RedundancyChart:
             )
         self.home = robot.neutral() if home is None else robot.check_q(home)
         if not max_iterations >= 1 or not tolerance > 0:
-            raise IKError(f"max_iterations >= 1 and tolerance > 0 needed, got {max_iterations}, {tolerance}")
+            raise IKError(
+                f"max_iterations >= 1 and tolerance > 0 needed, got {max_iterations}, {tolerance}"
+            )
         self.max_iterations = int(max_iterations)
         self.tolerance = float(tolerance)
+        rng = np.random.default_rng(seed)
+        self._restarts = robot.random_configurations(max(0, int(restarts) - 1), rng)
 
     @property
     def k(self) -> int:
         """Number of redundant joints."""
         return int(self.redundant_index.size)
 
-    def solve(
-        self, z: ArrayLike, target: HandTarget, q0: ArrayLike | None = None
-    ) -> IKResult:
+    def solve(self, z: ArrayLike, target: HandTarget, q0: ArrayLike | None = None) -> IKResult:
         """Configuration with redundant joints ``z`` ``(k,)`` [rad] and the hand on ``target``.
 
         Args:
@@ -225,13 +232,26 @@ class RedundancyChart:
         lo, hi = self.robot.lower[self.redundant_index], self.robot.upper[self.redundant_index]
         if np.any(zz < lo) or np.any(zz > hi):
             return IKResult(q, False, float("inf"), 0, "joint_limit")
-        return _newton(
-            self.robot, self.task, target, q, self.free_index, self.max_iterations, self.tolerance
-        )
+        best: IKResult | None = None
+        for start in (q, self.home, *self._restarts):
+            start = start.copy()
+            start[self.redundant_index] = zz
+            res = _newton(
+                self.robot,
+                self.task,
+                target,
+                start,
+                self.free_index,
+                self.max_iterations,
+                self.tolerance,
+            )
+            if res.success:
+                return res
+            best = res if best is None or res.residual < best.residual else best
+        assert best is not None
+        return best
 
-    def solve_batch(
-        self, Z: ArrayLike, target: HandTarget, Q0: ArrayLike | None = None
-    ) -> IKBatch:
+    def solve_batch(self, Z: ArrayLike, target: HandTarget, Q0: ArrayLike | None = None) -> IKBatch:
         """:meth:`solve` for many redundant values ``Z: (N, k)``, warm starts ``Q0: (N, nq)``."""
         ZZ = as_batch(Z, self.k, "Z")
         starts = None if Q0 is None else self.robot.check_batch(Q0)

@@ -14,11 +14,12 @@ Specs understood by :func:`load_robot`:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import xml.dom.minidom
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -51,7 +52,9 @@ def data_dir(name: str) -> Path:
         path = root / name
         if path.is_dir():
             return path
-    raise ModelLoadError(f"data folder {name!r} not found under {_HERE / 'data'} or {_HERE.parents[1]}")
+    raise ModelLoadError(
+        f"data folder {name!r} not found under {_HERE / 'data'} or {_HERE.parents[1]}"
+    )
 
 
 def erd_robots_dir() -> Path:
@@ -221,7 +224,9 @@ class Robot:
     def joints(self) -> tuple[JointInfo, ...]:
         """The joints with their limits, in q order."""
         return tuple(
-            JointInfo(n, i, float(self.lower[i]), float(self.upper[i]), float(self.velocity_limit[i]))
+            JointInfo(
+                n, i, float(self.lower[i]), float(self.upper[i]), float(self.velocity_limit[i])
+            )
             for i, n in enumerate(self.joint_names)
         )
 
@@ -233,7 +238,8 @@ class Robot:
         """
         if name not in self.joint_names:
             raise FrameError(
-                f"unknown joint {name!r} in robot {self.name!r}; joints are: {choices(self.joint_names)}"
+                f"unknown joint {name!r} in robot {self.name!r}; "
+                f"joints are: {choices(self.joint_names)}"
             )
         return self.joint_names.index(name)
 
@@ -245,7 +251,9 @@ class Robot:
         """
         if not self.model.existFrame(name):
             frames = [f.name for f in self.model.frames]
-            raise FrameError(f"unknown frame {name!r} in robot {self.name!r}; frames are: {choices(frames)}")
+            raise FrameError(
+                f"unknown frame {name!r} in robot {self.name!r}; frames are: {choices(frames)}"
+            )
         return int(self.model.getFrameId(name))
 
     def check_q(self, q: ArrayLike) -> NDArray[np.float64]:
@@ -267,7 +275,7 @@ class Robot:
     def within_limits(self, Q: ArrayLike) -> NDArray[np.bool_]:
         """Whether each configuration lies inside the joint limits: ``(N,)``."""
         Q = self.check_batch(Q)
-        return np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
+        return np.all((self.lower <= Q) & (self.upper >= Q), axis=1)
 
     def random_configurations(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
         """``n`` configurations drawn uniformly within the joint limits: ``(n, nq)``."""
@@ -359,7 +367,9 @@ def load_robot(
     if path.name.endswith(".xacro"):
         urdf = expand_xacro(path, **xacro_args)
     elif xacro_args:
-        raise ModelLoadError(f"{path}: xacro arguments {choices(xacro_args)} given for a plain URDF")
+        raise ModelLoadError(
+            f"{path}: xacro arguments {choices(xacro_args)} given for a plain URDF"
+        )
     else:
         urdf = path.read_text()
     try:
@@ -368,10 +378,8 @@ def load_robot(
         raise ModelLoadError(f"{path}: not well-formed URDF: {exc}") from exc
 
     package_dirs = [str(path.parent.resolve()), str(path.parent.parent.resolve())]
-    try:
+    with contextlib.suppress(ModelLoadError):  # meshes of example-robot-data, when installed
         package_dirs.append(str(erd_robots_dir().parent.parent))
-    except ModelLoadError:
-        pass
     try:
         model = pin.buildModelFromXML(urdf)
         collision = pin.buildGeomFromUrdfString(
@@ -400,9 +408,10 @@ def load_robot(
         if kind not in _REVOLUTE + _PRISMATIC or model.joints[j].nq != 1:
             raise ModelLoadError(
                 f"{path}: joint {model.names[j]!r} is {kind}; multipreview supports 1-DoF "
-                "revolute and prismatic joints (a 'continuous' URDF joint is not one: give it limits)"
+                "revolute and prismatic joints (a 'continuous' URDF joint is not one: "
+                "give it limits)"
             )
-    tips = _add_tip_frames(model) + (hand_name,)
+    tips = (*_add_tip_frames(model), hand_name)
     return Robot(
         name=ET.fromstring(urdf.encode()).attrib.get("name", path.stem),
         model=model,

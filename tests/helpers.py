@@ -1,0 +1,30 @@
+"""Shared tolerances and checks for the test suite."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+#: Finite-difference Jacobian checks (central difference, step FD_STEP).
+FD_STEP = 1e-6
+FD_TOL = 1e-6
+#: Agreement of two exact computations of the same quantity.
+EXACT_TOL = 1e-9
+
+PA10_TABLE = {  # formulation Sec. 6: limit [deg], speed [rad/s]
+    "S1": (177, 1.0),
+    "S2": (91, 1.0),
+    "S3": (174, 2.0),
+    "E1": (137, 2.0),
+    "E2": (255, 2 * np.pi),
+    "W1": (165, 2 * np.pi),
+    "W2": (255, 2 * np.pi),
+}
+
+
+def assert_close(actual: ArrayLike, expected: ArrayLike, tol: float, what: str = "") -> None:
+    """Assert max |actual - expected| <= tol, naming the quantity and the worst error."""
+    a, e = np.asarray(actual, dtype=float), np.asarray(expected, dtype=float)
+    assert a.shape == e.shape, f"{what}: shape {a.shape} != {e.shape}"
+    err = float(np.max(np.abs(a - e))) if a.size else 0.0
+    assert err <= tol, f"{what}: max error {err:.3e} > {tol:.1e}"
