@@ -3,6 +3,7 @@
 Commands:
     info ROBOT [--arg name=value ...] [--json]   the robot's joints, limits and link tips
     urdf ROBOT [--arg name=value ...]            the expanded URDF
+    evaluate ROBOT --scene FILE --q ... [--json] AMSIP of configurations (Eqs. 24-26, S)
 """
 
 from __future__ import annotations
@@ -11,9 +12,13 @@ import argparse
 import json
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
-from multipreview.errors import MultipreviewError
+import numpy as np
+from numpy.typing import NDArray
+
+from multipreview.errors import MultipreviewError, ShapeError
 from multipreview.robot import Robot, load_robot
 
 
@@ -79,6 +84,82 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_q(text: str, nq: int) -> NDArray[np.float64]:
+    try:
+        values = [float(v) for v in text.replace(" ", ",").split(",") if v]
+    except ValueError as exc:
+        raise ShapeError(f"--q {text!r}: expected {nq} comma-separated numbers") from exc
+    if len(values) != nq:
+        raise ShapeError(f"--q {text!r}: expected {nq} values, got {len(values)}")
+    return np.array(values)
+
+
+def load_configurations(path: Path, nq: int) -> NDArray[np.float64]:
+    """Configurations ``(N, nq)`` from a ``.npy`` or ``.csv`` file (one per row).
+
+    Raises:
+        ShapeError: missing file, unreadable content, or wrong shape.
+    """
+    if not path.is_file():
+        raise ShapeError(f"configuration file not found: {path}")
+    try:
+        Q = np.load(path) if path.suffix == ".npy" else np.loadtxt(path, delimiter=",", ndmin=2)
+    except ValueError as exc:
+        raise ShapeError(f"{path}: cannot read configurations: {exc}") from exc
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    if Q.ndim != 2 or Q.shape[1] != nq:
+        raise ShapeError(f"{path}: configurations must have shape (N, {nq}), got {Q.shape}")
+    return Q
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from multipreview.evaluator import make_evaluator
+    from multipreview.scene import load_scene
+
+    robot = _robot(args)
+    scene = load_scene(args.scene)
+    rows = [_parse_q(q, robot.nq) for q in args.q]
+    if args.q_file:
+        rows.extend(load_configurations(Path(args.q_file), robot.nq))
+    if not rows:
+        raise ShapeError("no configuration given: use --q v1,...,vn or --q-file F.npy|F.csv")
+    Q = np.array(rows)
+    if args.degrees:
+        Q = np.radians(Q)
+    ev = make_evaluator(robot, args.task, scene, args.backend)
+    out = ev.evaluate(Q)
+    results = [out.record(k) for k in range(len(out))]
+    doc = {
+        "robot": robot.name,
+        "task": list(ev.task.axes),
+        "tips": list(robot.tips),
+        "scene": scene.name,
+        "backend": ev.name,
+        "safety_distance": scene.safety_distance,
+        "results": results,
+    }
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return 0
+    print(
+        f"{robot.name} task {' '.join(ev.task.axes)} in scene {scene.name!r} "
+        f"(d_s = {scene.safety_distance} m), backend {ev.name}"
+    )
+    for k, rec in enumerate(results):
+        s_text = (
+            "infeasible (" + rec.get("reason", "") + ")" if rec["S"] is None else f"{rec['S']:.6g}"
+        )
+        print(f"[{k}] S = {s_text}   AMSI = {rec['amsi']:.6g}   Phi = {rec['potential']:.6g}")
+        for i, tip in enumerate(robot.tips[:-1]):
+            d = rec["distances"][i]
+            d_text = "-" if d is None else f"{d:+.4f}"
+            print(
+                f"    link {i + 1} ({tip}): V = {rec['volumes'][i]:.6g}  rank {rec['ranks'][i]} "
+                f"({rec['kinds'][i]})  d = {d_text} m"
+            )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every command."""
     parser = argparse.ArgumentParser(
@@ -95,6 +176,17 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "info":
             p.add_argument("--json", action="store_true", help="print JSON")
         p.set_defaults(func=func)
+    help_text = "evaluate AMSIP S of configurations in a scene"
+    p = sub.add_parser("evaluate", help=help_text, description=help_text)
+    _add_robot_arguments(p)
+    p.add_argument("--scene", required=True, help="scene name (pa10-paper, planar4) or TOML file")
+    p.add_argument("--task", default="x y z wy wz", help="task rows U_m (default 'x y z wy wz')")
+    p.add_argument("--q", action="append", default=[], help="a configuration v1,...,vn [rad]")
+    p.add_argument("--q-file", help="configurations, one per row (.npy or .csv) [rad]")
+    p.add_argument("--degrees", action="store_true", help="configurations are in degrees")
+    p.add_argument("--backend", default="fast", choices=["fast", "reference"])
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_evaluate)
     return parser
 
 

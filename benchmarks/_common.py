@@ -1,0 +1,67 @@
+"""Shared timing and reporting for the benchmarks: warm-up, median, p95, one JSON line."""
+
+from __future__ import annotations
+
+import json
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def time_call(
+    func: Callable[[], object], warmup: int = 3, min_time: float = 0.3, min_reps: int = 5
+) -> dict[str, float]:
+    """Median and p95 wall time [s] of ``func()`` after ``warmup`` calls."""
+    for _ in range(warmup):
+        func()
+    times: list[float] = []
+    start = time.perf_counter()
+    while len(times) < min_reps or time.perf_counter() - start < min_time:
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+        if len(times) >= 10_000:
+            break
+    return {
+        "median": statistics.median(times),
+        "p95": float(np.percentile(times, 95)),
+        "reps": float(len(times)),
+    }
+
+
+def print_table(title: str, header: list[str], rows: list[list[str]]) -> None:
+    """Print an aligned text table."""
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    print(title)
+    print("  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True)))
+    for r in rows:
+        print("  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)))
+    print()
+
+
+def compare_with_baseline(result: dict[str, Any], baseline: Path) -> None:
+    """A/B: print the ratio of every number in ``result`` to the same key in a saved JSON line."""
+    old = json.loads(baseline.read_text().strip().splitlines()[-1])
+
+    def walk(new: Any, ref: Any, key: str) -> None:
+        if isinstance(new, dict) and isinstance(ref, dict):
+            for k in new:
+                if k in ref:
+                    walk(new[k], ref[k], f"{key}.{k}" if key else k)
+        elif isinstance(new, int | float) and isinstance(ref, int | float) and ref:
+            print(f"  {key:<40} {ref:>14.4g} -> {new:>14.4g}   x{new / ref:.3f}")
+
+    print(f"A/B against {baseline} (new / old):")
+    walk(result, old, "")
+    print()
+
+
+def emit(result: dict[str, Any]) -> None:
+    """The last line of every benchmark: one JSON object."""
+    sys.stdout.flush()
+    print(json.dumps(result))

@@ -1,0 +1,169 @@
+"""The fast backend: one fused numba kernel per batch, checked against the reference.
+
+The kernel's inputs are arrays read from the Pinocchio model (joint placements,
+joint axes from each joint's motion subspace, tip-frame placements) and from the
+scene; nothing about a robot is re-typed. Link capsules against boxes, spheres
+and capsules have closed-form distances in the kernel; any other pair (a mesh, a
+cylinder obstacle) is computed by Coal afterwards. Rows the kernel flags as
+numerically delicate are recomputed by the reference backend.
+"""
+
+from __future__ import annotations
+
+import coal
+import numba
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from multipreview.errors import MultipreviewError
+from multipreview.evaluator import _kernels as K
+from multipreview.evaluator.base import Evaluator, LinkGeometry, register_backend
+from multipreview.evaluator.reference import SceneDistances
+from multipreview.kinematics import Configuration, TaskSpace
+from multipreview.manipulability import link_volumes
+from multipreview.robot import Robot
+from multipreview.scene import Scene
+
+
+def _joint_arrays(robot: Robot) -> tuple[NDArray[np.generic], ...]:
+    model = robot.model
+    n = robot.nq
+    R_par = np.empty((n, 3, 3))
+    p_par = np.empty((n, 3))
+    axis = np.empty((n, 3))
+    prismatic = np.zeros(n, dtype=np.bool_)
+    q0 = np.zeros(model.nq)
+    for j in range(1, n + 1):
+        R_par[j - 1] = model.jointPlacements[j].rotation
+        p_par[j - 1] = model.jointPlacements[j].translation
+        jm = model.joints[j]
+        jd = jm.createData()
+        jm.calc(jd, q0)
+        S = np.asarray(jd.S).reshape(6)
+        prismatic[j - 1] = bool(np.linalg.norm(S[3:]) == 0.0)
+        axis[j - 1] = S[:3] if prismatic[j - 1] else S[3:]
+    tip_local = np.empty((n, 3))
+    for i, fid in enumerate(robot.tip_frame_ids):
+        frame = model.frames[fid]
+        if int(frame.parentJoint) != i + 1:
+            raise MultipreviewError(
+                f"tip frame {frame.name!r} of link {i + 1} moves with joint "
+                f"{model.names[frame.parentJoint]!r}, not {model.names[i + 1]!r}"
+            )
+        tip_local[i] = frame.placement.translation
+    return R_par, p_par, axis, prismatic, tip_local
+
+
+@register_backend
+class FastEvaluator(Evaluator):
+    """Fused numba kernel: kinematics, null space, volumes and distances per configuration."""
+
+    name = "fast"
+
+    def __init__(
+        self, robot: Robot, task: TaskSpace | str, scene: Scene, threads: int | None = 1
+    ) -> None:
+        """Set up the kernel's arrays.
+
+        Args:
+            robot: the arm.
+            task: the hand's task rows.
+            scene: the object and obstacles.
+            threads: numba threads for a batch; ``None`` uses all cores.
+        """
+        super().__init__(robot, task, scene)
+        max_threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+        self.threads = max_threads if threads is None else int(threads)
+        if not 1 <= self.threads <= max_threads:
+            raise MultipreviewError(f"threads must be in 1..{max_threads}, got {threads}")
+        self._joints = _joint_arrays(robot)
+        self._rows = self.task.rows.astype(np.int64)
+
+        caps: list[tuple[int, NDArray[np.float64], NDArray[np.float64], float, int]] = []
+        analytic_link = []
+        for s in self.shapes:
+            g = s.geometry
+            if isinstance(g, coal.Capsule):
+                half = np.array([0.0, 0.0, g.halfLength])
+                a, b, r = s.placement.act(-half), s.placement.act(half), g.radius
+            elif isinstance(g, coal.Sphere):
+                a = b = s.placement.translation.copy()
+                r = g.radius
+            else:
+                analytic_link.append(False)
+                continue
+            analytic_link.append(True)
+            caps.append((s.joint, a, b, float(r), s.link))
+        self._caps = (
+            np.array([c[0] for c in caps], dtype=np.int64),
+            np.array([c[1] for c in caps], dtype=float).reshape(-1, 3),
+            np.array([c[2] for c in caps], dtype=float).reshape(-1, 3),
+            np.array([c[3] for c in caps], dtype=float),
+            np.array([c[4] for c in caps], dtype=np.int64),
+        )
+        kinds, Rs, ps, params, analytic_obs = [], [], [], [], []
+        for shape in scene.shapes:
+            p = np.zeros(3)
+            if shape.kind == "box":
+                kind, p[:] = K.OBS_BOX, shape.params / 2.0
+            elif shape.kind == "sphere":
+                kind, p[0] = K.OBS_SPHERE, shape.params[0]
+            elif shape.kind == "capsule":
+                kind, p[0], p[1] = K.OBS_CAPSULE, shape.params[0], shape.params[1] / 2.0
+            else:
+                kind = K.OBS_OTHER
+            analytic_obs.append(kind != K.OBS_OTHER)
+            kinds.append(kind)
+            Rs.append(shape.rotation)
+            ps.append(shape.translation)
+            params.append(p)
+        self._obs = (
+            np.array(kinds, dtype=np.int64),
+            np.array(Rs, dtype=float).reshape(-1, 3, 3),
+            np.array(ps, dtype=float).reshape(-1, 3),
+            np.array(params, dtype=float).reshape(-1, 3),
+        )
+        #: (link shape, obstacle) pairs left to Coal: no closed form for them.
+        self.coal_pairs = [
+            (a, b)
+            for a in range(len(self.shapes))
+            for b in range(len(scene.shapes))
+            if not (analytic_link[a] and analytic_obs[b])
+        ]
+        self._coal = SceneDistances(robot, scene, self.shapes)
+
+    def _kernel_args(self) -> tuple[NDArray[np.generic], ...]:
+        return (*self._joints, self._rows, *self._caps, *self._obs)
+
+    def link_geometry(self, Q: NDArray[np.float64]) -> LinkGeometry:
+        """Ranks, volumes and distances from the kernel (+ Coal pairs, + flagged rows)."""
+        N, L = Q.shape[0], self.n_links
+        ranks = np.zeros((N, L), dtype=np.int64)
+        vols = np.zeros((N, L))
+        dists = np.zeros((N, L))
+        flags = np.zeros(N, dtype=np.bool_)
+        Qc = np.ascontiguousarray(Q, dtype=float)
+        if self.threads == 1 or N == 1:
+            K.evaluate_serial(Qc, *self._kernel_args(), ranks, vols, dists, flags)  # type: ignore[call-arg]
+        else:
+            previous = numba.get_num_threads()
+            numba.set_num_threads(self.threads)
+            try:
+                K.evaluate_parallel(  # type: ignore[call-arg]
+                    Qc, *self._kernel_args(), ranks, vols, dists, flags, min(N, 4 * self.threads)
+                )
+            finally:
+                numba.set_num_threads(previous)
+        if self.coal_pairs:
+            model, data = self.robot.model, self.robot.model.createData()
+            for k in range(N):
+                pin.forwardKinematics(model, data, Qc[k])
+                extra = self._coal.link_distances(data, L, self.coal_pairs)
+                dists[k] = np.minimum(dists[k], extra)
+        for row in np.flatnonzero(flags):
+            conf = Configuration(self.robot, Qc[row])
+            vols[row], ranks[row] = link_volumes(self.task.select(conf.link_jacobians()))
+        #: rows of the last batch recomputed by the reference backend
+        self.last_flagged = int(np.count_nonzero(flags))
+        return LinkGeometry(ranks, vols, dists)
