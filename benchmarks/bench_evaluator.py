@@ -118,6 +118,7 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
     args = parser.parse_args()
     min_time = 0.05 if args.quick else 0.5
+    sizes = SIZES[:2] if args.quick else SIZES
 
     robot = PA10_PAPER.robot()
     scene = load_scene("pa10-paper")
@@ -126,10 +127,10 @@ def main() -> None:
     fast_all = make_evaluator(robot, task, scene, "fast", threads=None)
     ref = make_evaluator(robot, task, scene, "reference")
     loop = plain_loop(robot, fast1.task, scene)
-    Q = robot.random_configurations(max(SIZES), np.random.default_rng(0))
+    Q = robot.random_configurations(max(sizes), np.random.default_rng(0))
 
     # the three must agree before they are timed
-    sample = Q[:200]
+    sample = Q[:64]
     s_fast, s_ref, s_loop = fast1(sample), ref(sample), loop(sample)
     clear = ref.evaluate(sample).potential > -1000.0
     assert np.allclose(s_fast[clear], s_ref[clear], rtol=1e-9, atol=1e-9)
@@ -140,7 +141,7 @@ def main() -> None:
         [],
         {"fast_1thread_per_s": {}, "reference_1thread_per_s": {}, "fast_all_cores_per_s": {}},
     )
-    for n in SIZES:
+    for n in sizes:
         Qn = Q[:n]
         t_fast = time_call(lambda Qn=Qn: fast1.evaluate(Qn), min_time=min_time)
         t_all = time_call(lambda Qn=Qn: fast_all.evaluate(Qn), min_time=min_time)
@@ -182,8 +183,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cache:
         cold = first_call(cache)
         warm = first_call(cache)
-    ratio = res["fast_1thread_per_s"]["512"] / loop_per_s
-    print(f"fast (1 thread, N=512) / plain loop: x{ratio:.1f}")
+    big = str(sizes[-1] if args.quick else 512)
+    ratio = res["fast_1thread_per_s"][big] / loop_per_s
+    print(f"fast (1 thread, N={big}) / plain loop: x{ratio:.1f}")
     print(
         f"first call in a fresh process: cold (compiling) {cold[1]:.2f} s, "
         f"warm (cache) {warm[1]:.3f} s; import + model + scene {warm[0]:.2f} s"

@@ -1,0 +1,42 @@
+"""The benchmark scripts run and end with their JSON line (numbers are not asserted)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def _run(script: str, *args: str) -> dict:
+    out = subprocess.run(
+        [sys.executable, str(BENCH / script), "--quick", *args],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("script", ["bench_evaluator.py"])
+def test_benchmark_runs_and_prints_json(script, tmp_path):
+    result = _run(script)
+    assert result["bench"] == "evaluator"
+    for key in ("fast_1thread_per_s", "reference_1thread_per_s", "fast_all_cores_per_s"):
+        assert set(result[key]) == {"1", "64"}
+    assert result["loop_1thread_per_s"] > 0 and result["warm_first_call_s"] > 0
+    baseline = tmp_path / "old.json"
+    baseline.write_text(json.dumps(result))
+    again = subprocess.run(
+        [sys.executable, str(BENCH / script), "--quick", "--baseline", str(baseline)],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    )
+    assert "A/B against" in again.stdout
