@@ -86,8 +86,9 @@ class IKResult(NamedTuple):
         success: residual <= tolerance within the joint limits.
         residual: norm of the task residual [m, rad].
         iterations: Newton iterations used.
-        status: ``"converged"``, ``"joint_limit"`` (the redundant values are outside
-            the limits) or ``"no_convergence"``.
+        status: ``"converged"``; ``"joint_limit"`` (the redundant values are outside
+            the limits, or Newton stalled with a solved joint on its limit); or
+            ``"no_convergence"`` (out of reach, or a singular task Jacobian).
     """
 
     q: NDArray[np.float64]
@@ -150,8 +151,10 @@ def _newton(
             alpha *= 0.5
         else:
             break
-    ok = norm <= tolerance
-    return IKResult(q, ok, norm, max_iterations, "converged" if ok else "no_convergence")
+    if norm <= tolerance:
+        return IKResult(q, True, norm, max_iterations, "converged")
+    stuck = np.any((q[free] <= lower) | (q[free] >= upper))
+    return IKResult(q, False, norm, max_iterations, "joint_limit" if stuck else "no_convergence")
 
 
 class RedundancyChart:
@@ -356,3 +359,77 @@ def check_chart(
             "choose other redundant joints or another task (or hand orientation)"
         )
     return ChartReport(sols, svals, cond)
+
+
+class FastChart:
+    """The same chart compiled: one Newton solve per row, batched (GA and maps).
+
+    It runs exactly :class:`RedundancyChart`'s algorithm (Newton steps on the task
+    residual, 0.5 rad step cap, backtracking, clipping to the limits) from the
+    warm starts given, without the restarts: a row that does not converge from its
+    warm start is reported as such.
+    """
+
+    def __init__(
+        self, chart: RedundancyChart, threads: int = 1, max_iterations: int | None = None
+    ) -> None:
+        """Compile-ready arrays for ``chart``.
+
+        Args:
+            chart: the chart to run.
+            threads: numba threads for a batch.
+            max_iterations: Newton iterations per solve (default: the chart's).
+        """
+        from multipreview.fastkin import model_arrays
+
+        self.chart = chart
+        self.robot = chart.robot
+        self.threads = int(threads)
+        self.max_iterations = int(max_iterations or chart.max_iterations)
+        if self.max_iterations < 1:
+            raise IKError(f"max_iterations must be >= 1, got {max_iterations}")
+        self._arrays = tuple(model_arrays(chart.robot))
+        self._red = chart.redundant_index.astype(np.int64)
+        self._free = chart.free_index.astype(np.int64)
+        self._rows = chart.task.rows.astype(np.int64)
+        self._lower = np.ascontiguousarray(chart.robot.lower)
+        self._upper = np.ascontiguousarray(chart.robot.upper)
+
+    def solve_raw(
+        self, Z: NDArray[np.float64], target: HandTarget, Q0: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.float64]]:
+        """Hot path: ``Z (N, k)``, warm starts ``Q0 (N, nq)`` -> ``Q, status codes, residual``.
+
+        The arrays must be C-contiguous float64 of the right shapes (not checked).
+        Status codes are those of :mod:`multipreview.fastkin`.
+        """
+        from multipreview import fastkin
+
+        Q = np.array(Q0, dtype=float, order="C")
+        N = Q.shape[0]
+        status = np.empty(N, dtype=np.int8)
+        residual = np.empty(N)
+        args = (
+            Q, Z, self._red, self._free, self._lower, self._upper, self._arrays,
+            target.position, target.rotation, self._rows, self.chart.tolerance,
+            self.max_iterations, status, residual,
+        )  # fmt: skip
+        if self.threads > 1 and N > 1:
+            fastkin.chart_batch_parallel(*args, min(N, 4 * self.threads))
+        else:
+            fastkin.chart_batch_serial(*args)
+        return Q, status, residual
+
+    def solve_batch(self, Z: ArrayLike, target: HandTarget, Q0: ArrayLike | None = None) -> IKBatch:
+        """As :meth:`RedundancyChart.solve_batch` (without restarts), checked and labelled."""
+        from multipreview.fastkin import STATUS_NAMES
+
+        ZZ = as_batch(Z, self.chart.k, "Z")
+        if Q0 is None:
+            starts = np.repeat(self.chart.home[None, :], ZZ.shape[0], axis=0)
+        else:
+            starts = self.robot.check_batch(Q0)
+            if starts.shape[0] != ZZ.shape[0]:
+                raise ShapeError(f"Q0 has {starts.shape[0]} rows for {ZZ.shape[0]} rows of Z")
+        Q, status, residual = self.solve_raw(ZZ, target, starts)
+        return IKBatch(Q, status == 0, residual, np.asarray(STATUS_NAMES)[status.astype(np.intp)])

@@ -18,6 +18,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from multipreview.fastkin import forward_kinematics, jacobian_column
+
 #: Obstacle kinds the kernel handles in closed form; others are left to Coal.
 OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_OTHER = 0, 1, 2, -1
 
@@ -241,6 +243,7 @@ def _one(
     R0,
     rot,
     tsort,
+    col,
     ranks_out,
     vol_out,
     dist_out,
@@ -250,75 +253,15 @@ def _one(
     m = rows.shape[0]
     kd = n - m
     flag = False
-    # forward kinematics: R_j = R_{j-1} R_par_j Rot(axis_j, q_j), p_j = p_{j-1} + R_{j-1} p_par_j
-    for j in range(n):
-        for r in range(3):
-            for c in range(3):
-                if j == 0:
-                    R0[r, c] = R_par[j, r, c]
-                else:
-                    s = 0.0
-                    for e in range(3):
-                        s += Rw[j - 1, r, e] * R_par[j, e, c]
-                    R0[r, c] = s
-            if j == 0:
-                pw[j, r] = p_par[j, r]
-            else:
-                s = pw[j - 1, r]
-                for e in range(3):
-                    s += Rw[j - 1, r, e] * p_par[j, e]
-                pw[j, r] = s
-        u0, u1, u2 = axis[j, 0], axis[j, 1], axis[j, 2]
-        for r in range(3):
-            aw[j, r] = R0[r, 0] * u0 + R0[r, 1] * u1 + R0[r, 2] * u2
-        if prismatic[j]:
-            for r in range(3):
-                pw[j, r] += aw[j, r] * q[j]
-                for c in range(3):
-                    Rw[j, r, c] = R0[r, c]
-        else:
-            ct = math.cos(q[j])
-            st = math.sin(q[j])
-            vt = 1.0 - ct
-            rot[0, 0] = ct + u0 * u0 * vt
-            rot[0, 1] = u0 * u1 * vt - u2 * st
-            rot[0, 2] = u0 * u2 * vt + u1 * st
-            rot[1, 0] = u1 * u0 * vt + u2 * st
-            rot[1, 1] = ct + u1 * u1 * vt
-            rot[1, 2] = u1 * u2 * vt - u0 * st
-            rot[2, 0] = u2 * u0 * vt - u1 * st
-            rot[2, 1] = u2 * u1 * vt + u0 * st
-            rot[2, 2] = ct + u2 * u2 * vt
-            for r in range(3):
-                for c in range(3):
-                    Rw[j, r, c] = R0[r, 0] * rot[0, c] + R0[r, 1] * rot[1, c] + R0[r, 2] * rot[2, c]
-    for i in range(n):
-        for r in range(3):
-            tips[i, r] = (
-                pw[i, r]
-                + Rw[i, r, 0] * tip_local[i, 0]
-                + Rw[i, r, 1] * tip_local[i, 1]
-                + Rw[i, r, 2] * tip_local[i, 2]
-            )
+    forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, tips, R0, rot)
     # task-selected link-tip Jacobians J[i, :, j], zero for j > i (Eq. 5)
-    col = np.empty(6)
     for i in range(n):
         for j in range(n):
             if j > i:
                 for r in range(m):
                     J[i, r, j] = 0.0
                 continue
-            if prismatic[j]:
-                col[0], col[1], col[2] = aw[j, 0], aw[j, 1], aw[j, 2]
-                col[3] = col[4] = col[5] = 0.0
-            else:
-                d0 = tips[i, 0] - pw[j, 0]
-                d1 = tips[i, 1] - pw[j, 1]
-                d2 = tips[i, 2] - pw[j, 2]
-                col[0] = aw[j, 1] * d2 - aw[j, 2] * d1
-                col[1] = aw[j, 2] * d0 - aw[j, 0] * d2
-                col[2] = aw[j, 0] * d1 - aw[j, 1] * d0
-                col[3], col[4], col[5] = aw[j, 0], aw[j, 1], aw[j, 2]
+            jacobian_column(tips, pw, aw, prismatic, i, j, col)
             for r in range(m):
                 J[i, r, j] = col[rows[r]]
     # null-space basis of J_n: Householder QR of A = J_n^T (n x m), N = Q[:, m:]
@@ -512,6 +455,7 @@ def _evaluate_range(
     R0 = np.empty((3, 3))
     rot = np.empty((3, 3))
     tsort = np.empty(8)
+    col = np.empty(6)
     for k in range(start, stop):
         flags[k] = _one(
             Q[k],
@@ -550,6 +494,7 @@ def _evaluate_range(
             R0,
             rot,
             tsort,
+            col,
             ranks[k],
             vols[k],
             dists[k],

@@ -176,14 +176,9 @@ class Evaluator(ABC):
         """
         QQ = self.robot.check_batch(Q)
         geo = self.link_geometry(QQ)
-        amsi = geo.volumes.sum(axis=1)
+        amsi, S, feasible = self._values(QQ, geo)
         phi = link_potential(geo.distances, self.scene.safety_distance)
         Phi = configuration_potential(phi)
-        feasible = np.all((self.robot.lower <= QQ) & (self.robot.upper >= QQ), axis=1)
-        S = evaluation_value(
-            amsi, potential_factor(geo.distances.min(axis=1), self.scene.safety_distance)
-        )
-        S[~feasible] = -np.inf
         reason = np.full(QQ.shape[0], "", dtype="<U16")
         reason[~feasible] = "joint_limit"
         return Evaluation(
@@ -200,9 +195,21 @@ class Evaluator(ABC):
             self.task.m,
         )
 
+    def _values(
+        self, Q: NDArray[np.float64], geo: LinkGeometry
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """AMSI, S (-inf outside the limits) and feasibility from a backend's output."""
+        amsi = geo.volumes.sum(axis=1)
+        factor = potential_factor(geo.distances.min(axis=1), self.scene.safety_distance)
+        S = evaluation_value(amsi, factor)
+        feasible = np.all((self.robot.lower <= Q) & (self.robot.upper >= Q), axis=1)
+        S[~feasible] = -np.inf
+        return amsi, S, feasible
+
     def __call__(self, Q: ArrayLike) -> NDArray[np.float64]:
-        """``S`` alone for a batch: ``(N,)``."""
-        return self.evaluate(Q).S
+        """``S`` alone for a batch ``(N,)``: the GA's hot path (no per-link record)."""
+        QQ = self.robot.check_batch(Q)
+        return self._values(QQ, self.link_geometry(QQ))[1]
 
 
 def check_batch_shape(Q: NDArray[np.float64], nq: int) -> None:

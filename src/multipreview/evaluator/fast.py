@@ -20,39 +20,11 @@ from multipreview.errors import MultipreviewError
 from multipreview.evaluator import _kernels as K
 from multipreview.evaluator.base import Evaluator, LinkGeometry, register_backend
 from multipreview.evaluator.reference import SceneDistances
+from multipreview.fastkin import model_arrays
 from multipreview.kinematics import Configuration, TaskSpace
 from multipreview.manipulability import link_volumes
 from multipreview.robot import Robot
 from multipreview.scene import Scene
-
-
-def _joint_arrays(robot: Robot) -> tuple[NDArray[np.generic], ...]:
-    model = robot.model
-    n = robot.nq
-    R_par = np.empty((n, 3, 3))
-    p_par = np.empty((n, 3))
-    axis = np.empty((n, 3))
-    prismatic = np.zeros(n, dtype=np.bool_)
-    q0 = np.zeros(model.nq)
-    for j in range(1, n + 1):
-        R_par[j - 1] = model.jointPlacements[j].rotation
-        p_par[j - 1] = model.jointPlacements[j].translation
-        jm = model.joints[j]
-        jd = jm.createData()
-        jm.calc(jd, q0)
-        S = np.asarray(jd.S).reshape(6)
-        prismatic[j - 1] = bool(np.linalg.norm(S[3:]) == 0.0)
-        axis[j - 1] = S[:3] if prismatic[j - 1] else S[3:]
-    tip_local = np.empty((n, 3))
-    for i, fid in enumerate(robot.tip_frame_ids):
-        frame = model.frames[fid]
-        if int(frame.parentJoint) != i + 1:
-            raise MultipreviewError(
-                f"tip frame {frame.name!r} of link {i + 1} moves with joint "
-                f"{model.names[frame.parentJoint]!r}, not {model.names[i + 1]!r}"
-            )
-        tip_local[i] = frame.placement.translation
-    return R_par, p_par, axis, prismatic, tip_local
 
 
 @register_backend
@@ -77,7 +49,7 @@ class FastEvaluator(Evaluator):
         self.threads = max_threads if threads is None else int(threads)
         if not 1 <= self.threads <= max_threads:
             raise MultipreviewError(f"threads must be in 1..{max_threads}, got {threads}")
-        self._joints = _joint_arrays(robot)
+        self._joints = tuple(model_arrays(robot))[:5]
         self._rows = self.task.rows.astype(np.int64)
 
         caps: list[tuple[int, NDArray[np.float64], NDArray[np.float64], float, int]] = []

@@ -1,0 +1,302 @@
+"""The real-time 1-step GA over the redundant joints (paper Sec. 4-5, formulation Sec. 5).
+
+Genes are the redundant joint values; the other joints come from the redundancy
+chart (compiled Newton, warm-started from each individual's last solution);
+fitness is S from the evaluator. The population is an object that lives on
+between calls: :meth:`GeneticAlgorithm.step` evolves a few generations towards a
+target that moves between calls (the real-time use of the paper's "1-Step GA"),
+:meth:`GeneticAlgorithm.solve` runs to convergence. Clearing keeps several
+niches alive, so that :meth:`GeneticAlgorithm.peaks` reports distinct local
+optima, best first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multipreview.chart import FastChart, HandTarget, RedundancyChart
+from multipreview.errors import MultipreviewError
+from multipreview.evaluator import Evaluator
+from multipreview.fastkin import CONVERGED
+from multipreview.ga.operators import (
+    BlendCrossover,
+    Crossover,
+    GaussianMutation,
+    Mutation,
+    Selection,
+    TournamentSelection,
+    clearing,
+)
+
+
+@dataclass(frozen=True)
+class GAConfig:
+    """GA parameters.
+
+    Attributes:
+        population: number of individuals P.
+        elites: niche winners always carried over.
+        niche_radius: clearing radius in gene space [rad] (max norm).
+        immigrants: fraction of each generation drawn anew, uniformly (exploration).
+        ik_iterations: Newton iterations per chart solve; a child that does not
+            converge from its parent's warm start in as many is infeasible.
+        mating_radius: parents further apart than this [rad] (max norm) are not
+            crossed: the child is a mutated copy of the first (mating restriction,
+            so that children do not land in the gaps between peaks).
+        seed: random seed; the same seed gives the same run.
+    """
+
+    population: int = 64
+    elites: int = 8
+    niche_radius: float = 0.2
+    immigrants: float = 0.1
+    ik_iterations: int = 15
+    mating_radius: float = 0.4
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.population < 4:
+            raise MultipreviewError(f"population must be >= 4, got {self.population}")
+        if not 0 <= self.elites < self.population:
+            raise MultipreviewError(
+                f"elites must be in 0..{self.population - 1}, got {self.elites}"
+            )
+        if self.ik_iterations < 1 or self.mating_radius <= 0:
+            raise MultipreviewError(
+                f"need ik_iterations >= 1 and mating_radius > 0, got "
+                f"{self.ik_iterations}, {self.mating_radius}"
+            )
+        if self.niche_radius <= 0 or not 0 <= self.immigrants < 1:
+            raise MultipreviewError(
+                f"need niche_radius > 0 and 0 <= immigrants < 1, got "
+                f"{self.niche_radius}, {self.immigrants}"
+            )
+
+
+class Peak(NamedTuple):
+    """A local optimum found by the GA.
+
+    Attributes:
+        z: ``(k,)`` redundant joint values [rad].
+        q: ``(nq,)`` the full configuration [rad].
+        S: its evaluation value.
+    """
+
+    z: NDArray[np.float64]
+    q: NDArray[np.float64]
+    S: float
+
+
+class GAResult(NamedTuple):
+    """Outcome of :meth:`GeneticAlgorithm.step` or :meth:`GeneticAlgorithm.solve`.
+
+    Attributes:
+        peaks: distinct local optima, best first (empty when none is feasible).
+        feasible: whether any individual is feasible.
+        message: ``"ok"`` or why there is no result (``"no feasible configuration ..."``).
+        evaluations: individuals evaluated (IK + S) since the GA was created.
+        generations: generations run since the GA was created.
+    """
+
+    peaks: list[Peak]
+    feasible: bool
+    message: str
+    evaluations: int
+    generations: int
+
+    @property
+    def best(self) -> Peak | None:
+        """The best peak, or None."""
+        return self.peaks[0] if self.peaks else None
+
+
+class Population(NamedTuple):
+    """The living population.
+
+    Attributes:
+        Z: ``(P, k)`` genes [rad].
+        Q: ``(P, nq)`` each individual's last chart solution [rad] (warm start).
+        S: ``(P,)`` fitness; -inf where infeasible.
+        status: ``(P,)`` chart status codes (:mod:`multipreview.fastkin`).
+    """
+
+    Z: NDArray[np.float64]
+    Q: NDArray[np.float64]
+    S: NDArray[np.float64]
+    status: NDArray[np.int8]
+
+
+class GeneticAlgorithm:
+    """A population over the redundant joints that follows a moving hand target."""
+
+    def __init__(
+        self,
+        chart: RedundancyChart,
+        evaluator: Evaluator,
+        config: GAConfig | None = None,
+        selection: Selection | None = None,
+        crossover: Crossover | None = None,
+        mutation: Mutation | None = None,
+        threads: int = 1,
+    ) -> None:
+        """Set up the GA (no population until the first call).
+
+        Args:
+            chart: the redundancy chart (redundant joints, task, home).
+            evaluator: gives S; the fast backend is the one meant here.
+            config: parameters.
+            selection: parent selection (default binary tournament).
+            crossover: default BLX-0.3.
+            mutation: default Gaussian, 3 % of the range.
+            threads: numba threads for the chart.
+
+        Raises:
+            MultipreviewError: chart and evaluator are for different robots.
+        """
+        if chart.robot is not evaluator.robot:
+            raise MultipreviewError("chart and evaluator must share one Robot")
+        self.chart = chart
+        self.config = config or GAConfig()
+        self.fast_chart = FastChart(
+            chart, threads=threads, max_iterations=self.config.ik_iterations
+        )
+        self.evaluator = evaluator
+        self.selection = selection or TournamentSelection(2)
+        self.crossover = crossover or BlendCrossover()
+        self.mutation = mutation or GaussianMutation()
+        self.rng = np.random.default_rng(self.config.seed)
+        self.lower = chart.robot.lower[chart.redundant_index].copy()
+        self.upper = chart.robot.upper[chart.redundant_index].copy()
+        self.population: Population | None = None
+        self.evaluations = 0
+        self.generations = 0
+
+    # -- fitness -------------------------------------------------------------------
+
+    def fitness(
+        self, Z: NDArray[np.float64], Q0: NDArray[np.float64], target: HandTarget
+    ) -> Population:
+        """Chart solve from the warm starts ``Q0`` and S, for genes ``Z: (N, k)``."""
+        Zc = np.ascontiguousarray(Z, dtype=float)
+        Q, status, _ = self.fast_chart.solve_raw(Zc, target, Q0)
+        S = np.full(Zc.shape[0], -np.inf)
+        ok = status == CONVERGED
+        if ok.any():
+            S[ok] = self.evaluator(Q[ok])
+        self.evaluations += Zc.shape[0]
+        return Population(Zc, Q, S, status)
+
+    def _random_genes(self, count: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Uniform genes and their warm starts: the nearest feasible individual's solution
+        (the same IK branch nearby), or the chart's home."""
+        Z = self.rng.uniform(self.lower, self.upper, size=(count, self.lower.size))
+        P = self.population
+        if P is not None and np.isfinite(P.S).any():
+            d = np.max(np.abs(Z[:, None, :] - P.Z[None, :, :]), axis=2)
+            d[:, ~np.isfinite(P.S)] = np.inf
+            return Z, P.Q[np.argmin(d, axis=1)]
+        return Z, np.repeat(self.chart.home[None, :], count, axis=0)
+
+    # -- the GA ----------------------------------------------------------------------
+
+    def reset(self, target: HandTarget) -> None:
+        """A new random population at ``target`` (uniform genes, IK from the chart's home)."""
+        self.population = None
+        self.population = self.fitness(*self._random_genes(self.config.population), target)
+
+    def _generation(self, target: HandTarget) -> None:
+        P = self.population
+        assert P is not None
+        cfg = self.config
+        n_imm = int(round(cfg.immigrants * cfg.population))
+        n_child = cfg.population - n_imm
+        winners = clearing(P.Z, P.S, cfg.niche_radius)
+        shared = np.where(winners, P.S, np.where(np.isfinite(P.S), P.S - 1e6, -np.inf))
+        a = self.selection.select(shared, n_child, self.rng)
+        b = self.selection.select(shared, n_child, self.rng)
+        far = np.max(np.abs(P.Z[a] - P.Z[b]), axis=1) > cfg.mating_radius
+        b[far] = a[far]  # mating restriction: no child between distant niches
+        Zc = self.mutation.mutate(
+            self.crossover.cross(P.Z[a], P.Z[b], self.rng), self.lower, self.upper, self.rng
+        )
+        nearer_b = np.max(np.abs(Zc - P.Z[b]), axis=1) < np.max(np.abs(Zc - P.Z[a]), axis=1)
+        warm = P.Q[np.where(nearer_b, b, a)]
+        if n_imm:
+            Zi, Qi = self._random_genes(n_imm)
+            Zc, warm = np.concatenate([Zc, Zi]), np.concatenate([warm, Qi])
+        children = self.fitness(Zc, warm, target)
+        pool = Population(*(np.concatenate([p, c]) for p, c in zip(P, children, strict=True)))
+        self.population = self._survivors(pool)
+        self.generations += 1
+
+    def _survivors(self, pool: Population) -> Population:
+        """Niche winners first (best first), then the rest by fitness, P in all."""
+        cfg = self.config
+        winners = clearing(pool.Z, pool.S, cfg.niche_radius)
+        rank = np.where(winners, pool.S + 1e12, pool.S)  # winners before the cleared
+        rank[~np.isfinite(pool.S)] = -np.inf
+        order = np.argsort(-rank, kind="stable")[: cfg.population]
+        return Population(*(f[order] for f in pool))
+
+    def step(self, target: HandTarget, generations: int = 1) -> GAResult:
+        """Follow a (moving) target: re-evaluate the living population there, then evolve.
+
+        The first call creates the population. Each individual keeps its genes and is
+        warm-started from its own last solution, so a target that moved a little
+        costs a few Newton iterations, not a new search.
+        """
+        if generations < 0:
+            raise MultipreviewError(f"generations must be >= 0, got {generations}")
+        if self.population is None:
+            self.reset(target)
+        else:
+            P = self.population
+            self.population = self._survivors(self.fitness(P.Z, P.Q, target))
+        for _ in range(generations):
+            self._generation(target)
+        return self.result(target)
+
+    def solve(self, target: HandTarget, max_generations: int = 200, patience: int = 20) -> GAResult:
+        """Evolve at a fixed target until the best S has not improved for ``patience`` generations."""
+        self.step(target, 0)
+        assert self.population is not None
+        best, stale = float(np.max(self.population.S)), 0
+        for _ in range(max_generations):
+            self._generation(target)
+            now = float(np.max(self.population.S))
+            if now > best + 1e-12 * max(1.0, abs(best)):
+                best, stale = now, 0
+            else:
+                stale += 1
+                if stale >= patience:
+                    break
+        return self.result(target)
+
+    def peaks(self, max_peaks: int = 8) -> list[Peak]:
+        """Distinct local optima of the living population (clearing winners), best first."""
+        P = self.population
+        if P is None:
+            return []
+        winners = np.flatnonzero(clearing(P.Z, P.S, self.config.niche_radius))
+        winners = winners[np.argsort(-P.S[winners], kind="stable")][:max_peaks]
+        return [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in winners]
+
+    def result(self, target: HandTarget) -> GAResult:
+        """The current peaks, or a clear "no feasible configuration" message."""
+        peaks = self.peaks()
+        if peaks:
+            return GAResult(peaks, True, "ok", self.evaluations, self.generations)
+        P = self.population
+        n = 0 if P is None else P.S.size
+        return GAResult(
+            [],
+            False,
+            f"no feasible configuration: none of {n} individuals reaches the hand target "
+            f"{target.position.tolist()} within the joint limits",
+            self.evaluations,
+            self.generations,
+        )
