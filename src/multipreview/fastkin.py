@@ -79,7 +79,7 @@ def model_arrays(robot: Robot) -> ModelArrays:
 
 
 @njit(cache=True, error_model="numpy")
-def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, tips, R0, rot):  # type: ignore[no-untyped-def]  # noqa: E501
+def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, tips, R0, rot):  # type: ignore[no-untyped-def]
     """Joint frames ``Rw, pw``, world joint axes ``aw`` and link tips ``tips`` at ``q``.
 
     ``R_j = R_{j-1} R_par_j Rot(axis_j, q_j)``, ``p_j = p_{j-1} + R_{j-1} p_par_j``
@@ -272,7 +272,7 @@ def _solve_square(A, b, x):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def chart_newton(q, z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, S):  # type: ignore[no-untyped-def]  # noqa: E501
+def chart_newton(q, z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, S):  # type: ignore[no-untyped-def]
     """Newton with backtracking on the joints ``free`` (as ``chart._newton``), in place on q.
 
     Returns (status, residual norm, iterations).
@@ -386,7 +386,7 @@ def _chart_range(
     max_iter,
     status,
     residual,
-):  # type: ignore[no-untyped-def]  # noqa: E501
+):  # type: ignore[no-untyped-def]
     S = _scratch(Q.shape[1], rows.shape[0])
     for k in range(start, stop):
         st, nr, _ = chart_newton(
@@ -399,7 +399,7 @@ def _chart_range(
 @njit(cache=True, error_model="numpy")
 def chart_batch_serial(
     Q, Z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, status, residual
-):  # type: ignore[no-untyped-def]  # noqa: E501
+):  # type: ignore[no-untyped-def]
     """Chart solves for every row (in place on Q, the warm starts), on this thread."""
     _chart_range(
         0,
@@ -424,7 +424,7 @@ def chart_batch_serial(
 @njit(cache=True, error_model="numpy", parallel=True)
 def chart_batch_parallel(
     Q, Z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, status, residual, n_chunks
-):  # type: ignore[no-untyped-def]  # noqa: E501
+):  # type: ignore[no-untyped-def]
     """Chart solves for every row, in ``n_chunks`` chunks over numba's threads."""
     N = Q.shape[0]
     for c in prange(n_chunks):

@@ -214,6 +214,7 @@ def _one(
     prismatic,
     tip_local,
     rows,
+    generic,
     cap_joint,
     cap_a,
     cap_b,
@@ -349,17 +350,25 @@ def _one(
             smax = max(smax, sig[c])
         tol = RANK_RTOL * max(1.0, smax)
         rank = 0
-        vol = 1.0
         for c in range(kd):
             if sig[c] > tol:
                 rank += 1
-                vol *= sig[c]
             # Jacobi and LAPACK's SVD are both accurate to ~1e-15 * sigma_max: a rank
             # decision can differ from the reference's only this close to the tolerance.
             if abs(sig[c] - tol) < 1e-12 * max(1.0, smax):
                 flag = True
+        for c in range(1, kd):  # sort the singular values, largest first
+            x = sig[c]
+            e = c
+            while e > 0 and sig[e - 1] < x:
+                sig[e] = sig[e - 1]
+                e -= 1
+            sig[e] = x
+        vol = 1.0
+        for c in range(generic[i]):  # the top g_i values (manipulability.py: the volume)
+            vol *= sig[c]
         ranks_out[i] = rank
-        vol_out[i] = vol if rank > 0 else 0.0
+        vol_out[i] = vol if generic[i] > 0 else 0.0
     # signed distances of link capsules to the analytic obstacles
     for i in range(n - 1):
         dist_out[i] = np.inf
@@ -418,6 +427,7 @@ def _evaluate_range(
     prismatic,
     tip_local,
     rows,
+    generic,
     cap_joint,
     cap_a,
     cap_b,
@@ -465,6 +475,7 @@ def _evaluate_range(
             prismatic,
             tip_local,
             rows,
+            generic,
             cap_joint,
             cap_a,
             cap_b,
@@ -510,6 +521,7 @@ def evaluate_serial(
     prismatic,
     tip_local,
     rows,
+    generic,
     cap_joint,
     cap_a,
     cap_b,
@@ -535,6 +547,7 @@ def evaluate_serial(
         prismatic,
         tip_local,
         rows,
+        generic,
         cap_joint,
         cap_a,
         cap_b,
@@ -560,6 +573,7 @@ def evaluate_parallel(
     prismatic,
     tip_local,
     rows,
+    generic,
     cap_joint,
     cap_a,
     cap_b,
@@ -588,6 +602,7 @@ def evaluate_parallel(
             prismatic,
             tip_local,
             rows,
+            generic,
             cap_joint,
             cap_a,
             cap_b,

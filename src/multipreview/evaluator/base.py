@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from multipreview.errors import MultipreviewError, ShapeError, choices
 from multipreview.kinematics import TaskSpace
-from multipreview.manipulability import KIND_NAMES, ellipsoid_kind
+from multipreview.manipulability import KIND_NAMES, ellipsoid_kind, generic_ranks
 from multipreview.potential import (
     configuration_potential,
     evaluation_value,
@@ -158,6 +158,8 @@ class Evaluator(ABC):
                 f"{self.task.m}-dimensional task {str(self.task)!r}"
             )
         self.shapes = link_shapes(robot)
+        #: ``(n - 1,)`` generic ranks of the avoidance matrices (volume definition)
+        self.generic_ranks = generic_ranks(robot, self.task)
 
     @property
     def n_links(self) -> int:

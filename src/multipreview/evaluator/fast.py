@@ -51,6 +51,7 @@ class FastEvaluator(Evaluator):
             raise MultipreviewError(f"threads must be in 1..{max_threads}, got {threads}")
         self._joints = tuple(model_arrays(robot))[:5]
         self._rows = self.task.rows.astype(np.int64)
+        self._generic = self.generic_ranks.astype(np.int64)
 
         caps: list[tuple[int, NDArray[np.float64], NDArray[np.float64], float, int]] = []
         analytic_link = []
@@ -106,7 +107,7 @@ class FastEvaluator(Evaluator):
         self._coal = SceneDistances(robot, scene, self.shapes)
 
     def _kernel_args(self) -> tuple[NDArray[np.generic], ...]:
-        return (*self._joints, self._rows, *self._caps, *self._obs)
+        return (*self._joints, self._rows, self._generic, *self._caps, *self._obs)
 
     def link_geometry(self, Q: NDArray[np.float64]) -> LinkGeometry:
         """Ranks, volumes and distances from the kernel (+ Coal pairs, + flagged rows)."""
@@ -135,7 +136,9 @@ class FastEvaluator(Evaluator):
                 dists[k] = np.minimum(dists[k], extra)
         for row in np.flatnonzero(flags):
             conf = Configuration(self.robot, Qc[row])
-            vols[row], ranks[row] = link_volumes(self.task.select(conf.link_jacobians()))
+            vols[row], ranks[row] = link_volumes(
+                self.task.select(conf.link_jacobians()), self.generic_ranks
+            )
         #: rows of the last batch recomputed by the reference backend
         self.last_flagged = int(np.count_nonzero(flags))
         return LinkGeometry(ranks, vols, dists)

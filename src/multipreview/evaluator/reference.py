@@ -81,6 +81,8 @@ class ReferenceEvaluator(Evaluator):
         dist = np.zeros((N, L))
         for k, q in enumerate(Q):
             conf = Configuration(self.robot, q)
-            vols[k], ranks[k] = link_volumes(self.task.select(conf.link_jacobians()))
+            vols[k], ranks[k] = link_volumes(
+                self.task.select(conf.link_jacobians()), self.generic_ranks
+            )
             dist[k] = self.distances.link_distances(conf.data, L)
         return LinkGeometry(ranks, vols, dist)

@@ -191,15 +191,22 @@ class GeneticAlgorithm:
         return Population(Zc, Q, S, status)
 
     def _random_genes(self, count: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Uniform genes and their warm starts: the nearest feasible individual's solution
-        (the same IK branch nearby), or the chart's home."""
+        """Uniform genes and their warm starts.
+
+        The inverse kinematics has several branches; half of the newcomers start from
+        a random configuration (any branch), the others from the nearest feasible
+        individual's solution (the same branch nearby), or from the chart's home.
+        """
         Z = self.rng.uniform(self.lower, self.upper, size=(count, self.lower.size))
+        Q0 = np.repeat(self.chart.home[None, :], count, axis=0)
         P = self.population
         if P is not None and np.isfinite(P.S).any():
             d = np.max(np.abs(Z[:, None, :] - P.Z[None, :, :]), axis=2)
             d[:, ~np.isfinite(P.S)] = np.inf
-            return Z, P.Q[np.argmin(d, axis=1)]
-        return Z, np.repeat(self.chart.home[None, :], count, axis=0)
+            Q0 = P.Q[np.argmin(d, axis=1)]
+        anywhere = self.rng.random(count) < 0.5
+        Q0[anywhere] = self.chart.robot.random_configurations(int(anywhere.sum()), self.rng)
+        return Z, np.ascontiguousarray(Q0)
 
     # -- the GA ----------------------------------------------------------------------
 

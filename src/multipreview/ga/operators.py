@@ -9,10 +9,10 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from multipreview.errors import MultipreviewError
-from numba import njit
 
 
 class Selection(ABC):

@@ -1,0 +1,201 @@
+"""AMSIP distributions: S over a grid of the two redundant joints (paper Figs. 12-18).
+
+For a hand target, every cell (q1, q2) of the grid is solved by the compiled
+redundancy chart and evaluated by the batched evaluator.
+
+The other joints are not a function of (q1, q2): the inverse kinematics has
+several branches (elbow, wrist). The grid is flooded from seeds (the chart's home
+and full-IK solutions from random starts), each cell warm-started from a solved
+neighbour, so that one flood follows one continuous branch. A seed whose cell
+lands on a branch already flooded is skipped; each other seed floods anew, and
+the map keeps, per cell, the best S over the branches found. Infeasible cells
+are kept apart by cause.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multipreview.chart import FastChart, HandTarget, RedundancyChart, solve_task
+from multipreview.errors import MultipreviewError
+from multipreview.evaluator import Evaluator
+from multipreview.fastkin import CONVERGED, JOINT_LIMIT
+
+#: Cell causes.
+FEASIBLE, IK_FAILED, JOINT_LIMIT_CELL, COLLISION = 0, 1, 2, 3
+CAUSE_NAMES = ("feasible", "ik_failed", "joint_limit", "collision")
+
+
+class AMSIPMap(NamedTuple):
+    """S over a grid of the redundant joints.
+
+    Attributes:
+        q1: ``(A,)`` first redundant joint values [rad].
+        q2: ``(B,)`` second redundant joint values [rad].
+        S: ``(A, B)`` evaluation values; -inf where the chart failed or a limit bars.
+        cause: ``(A, B)`` int8: 0 feasible, 1 IK failed, 2 joint limit, 3 collision (S < 0).
+        Q: ``(A, B, nq)`` the configurations [rad] (meaningful where S > -inf).
+        target: the hand target.
+        joints: the names of the two redundant joints.
+        branches: number of IK branches flooded.
+    """
+
+    q1: NDArray[np.float64]
+    q2: NDArray[np.float64]
+    S: NDArray[np.float64]
+    cause: NDArray[np.int8]
+    Q: NDArray[np.float64]
+    target: HandTarget
+    joints: tuple[str, str]
+    branches: int = 1
+
+    def optimum(self) -> tuple[float, NDArray[np.float64]]:
+        """The grid's best S and its (q1, q2) [rad].
+
+        Raises:
+            MultipreviewError: no feasible cell.
+        """
+        if not np.isfinite(self.S).any():
+            raise MultipreviewError("no feasible cell in the map")
+        a, b = np.unravel_index(int(np.argmax(self.S)), self.S.shape)
+        return float(self.S[a, b]), np.array([self.q1[a], self.q2[b]])
+
+    def local_maxima(self, min_S: float = 0.0) -> NDArray[np.intp]:
+        """Cells ``(K, 2)`` whose S >= min_S is >= all 8 neighbours' (strictly > one), best first."""
+        S = self.S
+        pad = np.pad(S, 1, constant_values=-np.inf)
+        neigh = np.stack(
+            [pad[1 + da : 1 + da + S.shape[0], 1 + db : 1 + db + S.shape[1]]
+             for da in (-1, 0, 1) for db in (-1, 0, 1) if (da, db) != (0, 0)]
+        )  # fmt: skip
+        is_max = (
+            np.isfinite(S) & (S >= min_S) & np.all(S >= neigh, axis=0) & np.any(S > neigh, axis=0)
+        )
+        cells = np.argwhere(is_max)
+        return cells[np.argsort(-S[is_max], kind="stable")]
+
+
+def grid_axes(
+    chart: RedundancyChart, step: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Grid values of the two redundant joints within their limits, ``step`` [rad] apart."""
+    if chart.k != 2:
+        raise MultipreviewError(f"maps need 2 redundant joints, the chart has {chart.k}")
+    if not step > 0:
+        raise MultipreviewError(f"grid step must be > 0 [rad], got {step}")
+    lo = chart.robot.lower[chart.redundant_index]
+    hi = chart.robot.upper[chart.redundant_index]
+    return (
+        np.arange(lo[0], hi[0] + 1e-12, step),
+        np.arange(lo[1], hi[1] + 1e-12, step),
+    )
+
+
+def amsip_map(
+    chart: RedundancyChart,
+    evaluator: Evaluator,
+    target: HandTarget,
+    step: float = np.radians(0.5),
+    seeds: int = 8,
+    seed: int = 0,
+) -> AMSIPMap:
+    """Compute the AMSIP distribution at ``target`` on a grid of ``step`` [rad].
+
+    Args:
+        chart: the redundancy chart (two redundant joints).
+        evaluator: gives S (the fast backend is meant).
+        target: the hand target.
+        step: grid spacing [rad].
+        seeds: full-IK solutions from random starts added to the chart's home as
+            flood seeds (so that feasible islands not connected to home are found).
+        seed: random seed of those starts.
+    """
+    q1, q2 = grid_axes(chart, step)
+    A, B = q1.size, q2.size
+    nq = chart.robot.nq
+    fast = FastChart(chart)
+    Q = np.zeros((A, B, nq))
+    status = np.full((A, B), -1, dtype=np.int8)
+    # seeds: home and random full-IK solutions, snapped to their cells
+    rng = np.random.default_rng(seed)
+    starts = [chart.home] + [
+        r.q
+        for r in (
+            solve_task(chart.robot, chart.task, target, q0)
+            for q0 in chart.robot.random_configurations(seeds, rng)
+        )
+        if r.success
+    ]
+    zi = chart.redundant_index
+    S = np.full((A, B), -np.inf)
+    floods: list[tuple[NDArray[np.float64], NDArray[np.int8]]] = []
+    for q0 in starts:
+        a = int(np.clip(np.rint((q0[zi[0]] - q1[0]) / step), 0, A - 1))
+        b = int(np.clip(np.rint((q0[zi[1]] - q2[0]) / step), 0, B - 1))
+        cell = fast.solve_raw(np.array([[q1[a], q2[b]]]), target, q0[None, :])
+        if cell[1][0] != CONVERGED:
+            continue
+        if any(st[a, b] == CONVERGED and np.allclose(Qf[a, b], cell[0][0], atol=1e-6)
+               for Qf, st in floods):  # fmt: skip
+            continue  # a branch already flooded
+        Qf = np.zeros((A, B, nq))
+        st = np.full((A, B), -1, dtype=np.int8)  # -1: not attempted
+        _flood(fast, target, q1, q2, Qf, st, a, b, cell[0][0])
+        floods.append((Qf, st))
+        ok = st == CONVERGED
+        Sf = np.full((A, B), -np.inf)
+        if ok.any():
+            Sf[ok] = evaluator(Qf[ok])
+        better = Sf > S
+        S[better], Q[better], status[better] = Sf[better], Qf[better], CONVERGED
+        lim = (st == JOINT_LIMIT) & (status != CONVERGED)
+        status[lim] = JOINT_LIMIT
+    ok = status == CONVERGED
+    cause = np.full((A, B), IK_FAILED, dtype=np.int8)
+    cause[status == JOINT_LIMIT] = JOINT_LIMIT_CELL
+    cause[ok] = FEASIBLE
+    cause[ok & (S < 0)] = COLLISION
+    names = tuple(chart.robot.joint_names[i] for i in zi)
+    return AMSIPMap(q1, q2, S, cause, Q, target, (names[0], names[1]), len(floods))
+
+
+def _flood(
+    fast: FastChart,
+    target: HandTarget,
+    q1: NDArray[np.float64],
+    q2: NDArray[np.float64],
+    Q: NDArray[np.float64],
+    status: NDArray[np.int8],
+    a0: int,
+    b0: int,
+    q0: NDArray[np.float64],
+) -> None:
+    """Solve outward from cell (a0, b0), ring by ring, each cell from a solved neighbour."""
+    A, B = status.shape
+    frontier_a, frontier_b = np.array([a0]), np.array([b0])
+    warm = q0[None, :]
+    while frontier_a.size:
+        Z = np.stack([q1[frontier_a], q2[frontier_b]], axis=1)
+        Qs, st, _ = fast.solve_raw(Z, target, np.ascontiguousarray(warm))
+        status[frontier_a, frontier_b] = st
+        Q[frontier_a, frontier_b] = Qs
+        solved = st == CONVERGED
+        # next ring: the unattempted 4-neighbours of the cells just solved
+        na, nb, src = [], [], []
+        for da, db in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            a = frontier_a[solved] + da
+            b = frontier_b[solved] + db
+            inside = (a >= 0) & (a < A) & (b >= 0) & (b < B)
+            na.append(a[inside])
+            nb.append(b[inside])
+            src.append(np.flatnonzero(solved)[inside])
+        a_all, b_all, s_all = np.concatenate(na), np.concatenate(nb), np.concatenate(src)
+        fresh = status[a_all, b_all] == -1
+        a_all, b_all, s_all = a_all[fresh], b_all[fresh], s_all[fresh]
+        _, first = np.unique(a_all * B + b_all, return_index=True)
+        frontier_a, frontier_b = a_all[first], b_all[first]
+        warm = Qs[s_all[first]]
+        status[frontier_a, frontier_b] = -2  # queued
