@@ -23,6 +23,12 @@ def _run(script: str, *args: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def test_ga_benchmark_runs():
+    result = _run("bench_ga.py")
+    assert result["bench"] == "ga" and set(result["generation_s"]) == {"16", "64"}
+    assert set(result["evals_to_1pct"]) == {"0"} and "evals_to_1pct_after_move" in result
+
+
 @pytest.mark.parametrize("script", ["bench_evaluator.py"])
 def test_benchmark_runs_and_prints_json(script, tmp_path):
     result = _run(script)

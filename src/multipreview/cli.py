@@ -4,6 +4,7 @@ Commands:
     info ROBOT [--arg name=value ...] [--json]   the robot's joints, limits and link tips
     urdf ROBOT [--arg name=value ...]            the expanded URDF
     evaluate ROBOT --scene FILE --q ... [--json] AMSIP of configurations (Eqs. 24-26, S)
+    map SCENARIO --t 0,3,... --out DIR           AMSIP distributions (Figs. 12-18)
 """
 
 from __future__ import annotations
@@ -160,6 +161,53 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _times(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated times [s], got {text!r}"
+        ) from exc
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    from multipreview.distribution import CAUSE_NAMES, amsip_map
+    from multipreview.evaluator import make_evaluator
+    from multipreview.ga import GAConfig, GeneticAlgorithm
+    from multipreview.scenario import load_scenario
+    from multipreview.viz.figures import map_figure
+
+    scen = load_scenario(args.scenario)
+    chart = scen.chart()
+    ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for t in args.t:
+        if not 0.0 <= t <= scen.duration:
+            raise ShapeError(f"--t {t}: outside the path's [0, {scen.duration}] s")
+        target = scen.path.target(t)
+        m = amsip_map(chart, ev, target, step=np.radians(args.step))
+        peaks = []
+        if not args.no_ga:
+            ga = GeneticAlgorithm(chart, ev, GAConfig(seed=args.seed))
+            peaks = [p.z for p in ga.solve(target).peaks]
+        stem = out / f"map_t{t:g}"
+        np.savez_compressed(
+            out / f"map_t{t:g}.npz", q1=m.q1, q2=m.q2, S=m.S, cause=m.cause,
+            cause_names=np.array(CAUSE_NAMES), peaks=np.array(peaks).reshape(-1, 2), t=t,
+        )  # fmt: skip
+        map_figure(
+            m, f"{scen.name}: AMSIP distribution at t = {t:g} s", stem.with_suffix(".png"), peaks
+        )
+        best, z = m.optimum() if np.isfinite(m.S).any() else (float("nan"), np.full(2, np.nan))
+        counts = ", ".join(f"{n} {int(np.sum(m.cause == i))}" for i, n in enumerate(CAUSE_NAMES))
+        print(
+            f"t = {t:5.2f} s: best S {best:.4f} at ({np.degrees(z[0]):.1f}, "
+            f"{np.degrees(z[1]):.1f}) deg; cells: {counts}; {len(peaks)} GA peaks -> {stem}.png"
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every command."""
     parser = argparse.ArgumentParser(
@@ -187,6 +235,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", default="fast", choices=["fast", "reference"])
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_evaluate)
+    help_text = "AMSIP distributions over the redundant joints (paper Figs. 12-18)"
+    p = sub.add_parser("map", help=help_text, description=help_text)
+    p.add_argument("scenario", help="scenario name (pa10-paper, planar4) or TOML file")
+    p.add_argument(
+        "--t",
+        type=_times,
+        default=[0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0],
+        help="times on the path [s], comma-separated (default 0,3,...,18)",
+    )
+    p.add_argument("--out", required=True, help="folder for the figures and .npz arrays")
+    p.add_argument("--step", type=float, default=0.5, help="grid step [deg] (default 0.5)")
+    p.add_argument("--no-ga", action="store_true", help="do not mark the GA's peaks")
+    p.add_argument("--seed", type=int, default=0, help="GA seed")
+    p.set_defaults(func=_cmd_map)
     return parser
 
 

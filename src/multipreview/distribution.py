@@ -64,7 +64,7 @@ class AMSIPMap(NamedTuple):
         return float(self.S[a, b]), np.array([self.q1[a], self.q2[b]])
 
     def local_maxima(self, min_S: float = 0.0) -> NDArray[np.intp]:
-        """Cells ``(K, 2)`` whose S >= min_S is >= all 8 neighbours' (strictly > one), best first."""
+        """Cells ``(K, 2)``, best first, with S >= min_S, >= all 8 neighbours, > one of them."""
         S = self.S
         pad = np.pad(S, 1, constant_values=-np.inf)
         neigh = np.stack(

@@ -79,7 +79,7 @@ def model_arrays(robot: Robot) -> ModelArrays:
 
 
 @njit(cache=True, error_model="numpy")
-def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, tips, R0, rot):  # type: ignore[no-untyped-def]
+def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, tips, R0, rot):
     """Joint frames ``Rw, pw``, world joint axes ``aw`` and link tips ``tips`` at ``q``.
 
     ``R_j = R_{j-1} R_par_j Rot(axis_j, q_j)``, ``p_j = p_{j-1} + R_{j-1} p_par_j``
@@ -138,7 +138,7 @@ def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, 
 
 
 @njit(cache=True, error_model="numpy")
-def jacobian_column(tips, pw, aw, prismatic, i, j, col):  # type: ignore[no-untyped-def]
+def jacobian_column(tips, pw, aw, prismatic, i, j, col):
     """Column j of the world-aligned 6-row Jacobian of tip i into ``col`` (j <= i)."""
     if prismatic[j]:
         col[0], col[1], col[2] = aw[j, 0], aw[j, 1], aw[j, 2]
@@ -154,7 +154,7 @@ def jacobian_column(tips, pw, aw, prismatic, i, j, col):  # type: ignore[no-unty
 
 
 @njit(cache=True, error_model="numpy")
-def log3(E, w):  # type: ignore[no-untyped-def]
+def log3(E, w):
     """Rotation vector ``w`` of the rotation matrix E (as ``pinocchio.log3``); returns theta."""
     tr = E[0, 0] + E[1, 1] + E[2, 2]
     c = min(1.0, max(-1.0, 0.5 * (tr - 1.0)))
@@ -188,7 +188,7 @@ def log3(E, w):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def jlog3(theta, w, out):  # type: ignore[no-untyped-def]
+def jlog3(theta, w, out):
     """``pinocchio.Jlog3``: derivative of log3 for a right perturbation, at ``w = log3(E)``."""
     if theta < 1e-4:
         alpha = 1.0 / 12.0 + theta * theta / 720.0
@@ -209,7 +209,7 @@ def jlog3(theta, w, out):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def _task_residual(q, arrs, p_d, R_d, rows, S, r):  # type: ignore[no-untyped-def]
+def _task_residual(q, arrs, p_d, R_d, rows, S, r):
     """Hand error in the task rows into ``r`` (as ``chart.task_residual``); returns its norm."""
     R_par, p_par, axis, prismatic, tip_local, hand_rot = arrs
     Rw, pw, aw, tips, R0, rot, E, w, full = S[0], S[1], S[2], S[3], S[4], S[5], S[6], S[7], S[8]
@@ -238,7 +238,7 @@ def _task_residual(q, arrs, p_d, R_d, rows, S, r):  # type: ignore[no-untyped-de
 
 
 @njit(cache=True, error_model="numpy")
-def _solve_square(A, b, x):  # type: ignore[no-untyped-def]
+def _solve_square(A, b, x):
     """Solve A x = b (A is destroyed) by Gaussian elimination with partial pivoting."""
     m = b.shape[0]
     for k in range(m):
@@ -272,12 +272,12 @@ def _solve_square(A, b, x):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def chart_newton(q, z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, S):  # type: ignore[no-untyped-def]
+def chart_newton(q, z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, S):
     """Newton with backtracking on the joints ``free`` (as ``chart._newton``), in place on q.
 
     Returns (status, residual norm, iterations).
     """
-    Rw, pw, aw, tips = S[0], S[1], S[2], S[3]
+    pw, aw, tips = S[1], S[2], S[3]
     E, w, full = S[6], S[7], S[8]
     r, r_trial, step, Jr, col, JL, trial = S[9], S[10], S[11], S[12], S[13], S[14], S[15]
     m = rows.shape[0]
@@ -347,7 +347,7 @@ def chart_newton(q, z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_i
 
 
 @njit(cache=True, error_model="numpy")
-def _scratch(n, m):  # type: ignore[no-untyped-def]
+def _scratch(n, m):
     return (
         np.empty((n, 3, 3)),
         np.empty((n, 3)),
@@ -386,7 +386,7 @@ def _chart_range(
     max_iter,
     status,
     residual,
-):  # type: ignore[no-untyped-def]
+):
     S = _scratch(Q.shape[1], rows.shape[0])
     for k in range(start, stop):
         st, nr, _ = chart_newton(
@@ -399,7 +399,7 @@ def _chart_range(
 @njit(cache=True, error_model="numpy")
 def chart_batch_serial(
     Q, Z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, status, residual
-):  # type: ignore[no-untyped-def]
+):
     """Chart solves for every row (in place on Q, the warm starts), on this thread."""
     _chart_range(
         0,
@@ -424,7 +424,7 @@ def chart_batch_serial(
 @njit(cache=True, error_model="numpy", parallel=True)
 def chart_batch_parallel(
     Q, Z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, status, residual, n_chunks
-):  # type: ignore[no-untyped-def]
+):
     """Chart solves for every row, in ``n_chunks`` chunks over numba's threads."""
     N = Q.shape[0]
     for c in prange(n_chunks):

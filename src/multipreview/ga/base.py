@@ -172,6 +172,7 @@ class GeneticAlgorithm:
         self.lower = chart.robot.lower[chart.redundant_index].copy()
         self.upper = chart.robot.upper[chart.redundant_index].copy()
         self.population: Population | None = None
+        self._target: HandTarget | None = None
         self.evaluations = 0
         self.generations = 0
 
@@ -213,13 +214,14 @@ class GeneticAlgorithm:
     def reset(self, target: HandTarget) -> None:
         """A new random population at ``target`` (uniform genes, IK from the chart's home)."""
         self.population = None
+        self._target = target
         self.population = self.fitness(*self._random_genes(self.config.population), target)
 
     def _generation(self, target: HandTarget) -> None:
         P = self.population
         assert P is not None
         cfg = self.config
-        n_imm = int(round(cfg.immigrants * cfg.population))
+        n_imm = round(cfg.immigrants * cfg.population)
         n_child = cfg.population - n_imm
         winners = clearing(P.Z, P.S, cfg.niche_radius)
         shared = np.where(winners, P.S, np.where(np.isfinite(P.S), P.S - 1e6, -np.inf))
@@ -236,7 +238,12 @@ class GeneticAlgorithm:
             Zi, Qi = self._random_genes(n_imm)
             Zc, warm = np.concatenate([Zc, Zi]), np.concatenate([warm, Qi])
         children = self.fitness(Zc, warm, target)
-        pool = Population(*(np.concatenate([p, c]) for p, c in zip(P, children, strict=True)))
+        pool = Population(
+            np.concatenate([P.Z, children.Z]),
+            np.concatenate([P.Q, children.Q]),
+            np.concatenate([P.S, children.S]),
+            np.concatenate([P.status, children.status]),
+        )
         self.population = self._survivors(pool)
         self.generations += 1
 
@@ -247,7 +254,7 @@ class GeneticAlgorithm:
         rank = np.where(winners, pool.S + 1e12, pool.S)  # winners before the cleared
         rank[~np.isfinite(pool.S)] = -np.inf
         order = np.argsort(-rank, kind="stable")[: cfg.population]
-        return Population(*(f[order] for f in pool))
+        return Population(pool.Z[order], pool.Q[order], pool.S[order], pool.status[order])
 
     def step(self, target: HandTarget, generations: int = 1) -> GAResult:
         """Follow a (moving) target: re-evaluate the living population there, then evolve.
@@ -258,6 +265,7 @@ class GeneticAlgorithm:
         """
         if generations < 0:
             raise MultipreviewError(f"generations must be >= 0, got {generations}")
+        self._target = target
         if self.population is None:
             self.reset(target)
         else:
@@ -268,7 +276,10 @@ class GeneticAlgorithm:
         return self.result(target)
 
     def solve(self, target: HandTarget, max_generations: int = 200, patience: int = 20) -> GAResult:
-        """Evolve at a fixed target until the best S has not improved for ``patience`` generations."""
+        """Evolve at a fixed target until the best S stalls for ``patience`` generations.
+
+        The peaks returned are polished to local optima (:meth:`peaks`).
+        """
         self.step(target, 0)
         assert self.population is not None
         best, stale = float(np.max(self.population.S)), 0
@@ -281,20 +292,74 @@ class GeneticAlgorithm:
                 stale += 1
                 if stale >= patience:
                     break
-        return self.result(target)
+        return self.result(target, polish=True)
 
-    def peaks(self, max_peaks: int = 8) -> list[Peak]:
-        """Distinct local optima of the living population (clearing winners), best first."""
+    def peaks(self, max_peaks: int = 8, polish: bool = False) -> list[Peak]:
+        """Distinct local optima of the living population, best first.
+
+        The clearing winners, less those on a better peak's hill: by the hill-valley
+        test (Ursem 1999), a winner is dropped when S at 3 points on the segment to a
+        better accepted peak nearby (within 3 niche radii) never falls below its own.
+
+        Args:
+            max_peaks: at most this many.
+            polish: climb each winner to its local optimum first (pattern search on
+                the genes, a few dozen evaluations each) and merge those that meet.
+                Without it (the real-time use) the lesser niches are representatives,
+                not yet optima.
+        """
         P = self.population
-        if P is None:
+        if P is None or self._target is None:
             return []
-        winners = np.flatnonzero(clearing(P.Z, P.S, self.config.niche_radius))
-        winners = winners[np.argsort(-P.S[winners], kind="stable")][:max_peaks]
-        return [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in winners]
+        r = self.config.niche_radius
+        winners = np.flatnonzero(clearing(P.Z, P.S, r))
+        cands = [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in winners]
+        if polish:
+            cands = [self._climb(p) for p in cands]
+        cands.sort(key=lambda p: -p.S)
+        accepted: list[Peak] = []
+        for c in cands:
+            if len(accepted) >= max_peaks:
+                break
+            near = [a for a in accepted if np.max(np.abs(a.z - c.z)) < 3 * r]
+            if any(np.max(np.abs(a.z - c.z)) < 1e-2 or self._same_hill(a, c) for a in near):
+                continue
+            accepted.append(c)
+        return accepted
 
-    def result(self, target: HandTarget) -> GAResult:
+    def _solve_S(
+        self, Z: NDArray[np.float64], q0: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`fitness` of genes ``Z`` from one warm start: configurations and S."""
+        assert self._target is not None
+        Q0 = np.ascontiguousarray(np.repeat(q0[None, :], Z.shape[0], axis=0))
+        pop = self.fitness(np.ascontiguousarray(Z), Q0, self._target)
+        return pop.Q, pop.S
+
+    def _same_hill(self, better: Peak, worse: Peak) -> bool:
+        """Hill-valley test between two peaks at the current target."""
+        frac = np.array([0.25, 0.5, 0.75])[:, None]
+        _, S = self._solve_S(worse.z + frac * (better.z - worse.z), worse.q)
+        return bool(np.all(S >= worse.S))  # an infeasible gap (-inf) is a valley
+
+    def _climb(self, p: Peak) -> Peak:
+        """Pattern search from ``p``: steps of h along each gene, h halved to 1e-3 rad."""
+        h = self.config.niche_radius / 4
+        k = p.z.size
+        dirs = np.vstack([np.eye(k), -np.eye(k)])
+        while h >= 1e-3:
+            Z = np.clip(p.z + h * dirs, self.lower, self.upper)
+            Q, S = self._solve_S(Z, p.q)
+            i = int(np.argmax(S))
+            if S[i] > p.S:
+                p = Peak(Z[i], Q[i], float(S[i]))
+            else:
+                h /= 2
+        return p
+
+    def result(self, target: HandTarget, polish: bool = False) -> GAResult:
         """The current peaks, or a clear "no feasible configuration" message."""
-        peaks = self.peaks()
+        peaks = self.peaks(polish=polish)
         if peaks:
             return GAResult(peaks, True, "ok", self.evaluations, self.generations)
         P = self.population

@@ -1,0 +1,165 @@
+"""The 1-step GA on the PA10 paper scenario: generation time, evaluations to 1 %, peaks.
+
+- time of one generation (chart IK + S for the children and immigrants, selection,
+  clearing) against population size, on a population already converged at t = 0;
+- evaluations (one = chart IK + S of one individual) until the GA's best comes
+  within 1 % of the optimum of the 0.5-degree grid (``multipreview map``), from
+  scratch at t = 0, 6, 12, 18 s, median over seeds;
+- the same after the target moves 3 s along the path (t = 0 -> 3 s), counted
+  from the move, with the living population;
+- the GA's peaks against the grid's local maxima (S >= half the optimum).
+
+Usage: ``python benchmarks/bench_ga.py [--quick] [--baseline OLD.json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+from pathlib import Path
+
+import numpy as np
+
+from _common import compare_with_baseline, emit, print_table, time_call
+from multipreview.distribution import amsip_map
+from multipreview.evaluator import make_evaluator
+from multipreview.ga import GAConfig, GeneticAlgorithm
+from multipreview.scenario import load_scenario
+
+POPULATIONS = (16, 32, 64, 128, 256, 512)
+TIMES = (0.0, 6.0, 12.0, 18.0)
+CAP = 20_000
+
+
+def evals_to(ga: GeneticAlgorithm, target, goal: float, start_evals: int = 0) -> int | None:
+    """Evaluations from ``start_evals`` until the best S >= goal (None if not within CAP)."""
+    assert ga.population is not None
+    while ga.evaluations - start_evals < CAP:
+        if float(np.max(ga.population.S)) >= goal:
+            return ga.evaluations - start_evals
+        ga._generation(target)
+    return None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer sizes and seeds (tests)")
+    parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
+    args = parser.parse_args()
+    pops = (16, 64) if args.quick else POPULATIONS
+    times = (0.0,) if args.quick else TIMES
+    seeds = range(2 if args.quick else 7)
+    step = np.radians(2.0 if args.quick else 0.5)
+
+    scen = load_scenario("pa10-paper")
+    chart = scen.chart()
+    ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
+
+    gen_rows, generation_s = [], {}
+    for P in pops:
+        ga = GeneticAlgorithm(chart, ev, GAConfig(population=P, elites=max(2, P // 8), seed=0))
+        target = scen.path.target(0.0)
+        ga.solve(target, max_generations=60)
+        t = time_call(
+            lambda ga=ga, target=target: ga._generation(target), min_time=0.1 if args.quick else 1.0
+        )
+        generation_s[str(P)] = t["median"]
+        gen_rows.append(
+            [
+                str(P),
+                f"{t['median'] * 1e3:.3f}",
+                f"{t['p95'] * 1e3:.3f}",
+                f"{t['median'] / P * 1e6:.1f}",
+            ]
+        )
+    print_table(
+        "One generation, chart IK + S included (1 thread)",
+        ["population", "median ms", "p95 ms", "us / individual"],
+        gen_rows,
+    )
+
+    maps = {t: amsip_map(chart, ev, scen.path.target(t), step=step) for t in (*times, 3.0)}
+    evals, rows = {}, []
+    for t in times:
+        goal = 0.99 * maps[t].optimum()[0]
+        runs = []
+        for s in seeds:
+            ga = GeneticAlgorithm(chart, ev, GAConfig(seed=s))
+            ga.step(scen.path.target(t), 0)
+            runs.append(evals_to(ga, scen.path.target(t), goal))
+        done = [r for r in runs if r is not None]
+        evals[str(t).rstrip("0").rstrip(".")] = (
+            statistics.median(done) if len(done) == len(runs) else None
+        )
+        rows.append(
+            [
+                f"{t:g}",
+                f"{maps[t].optimum()[0]:.4f}",
+                f"{len(done)}/{len(runs)}",
+                str(evals[str(t).rstrip("0").rstrip(".")]),
+                str(max(done) if done else "-"),
+            ]
+        )
+    print_table(
+        f"Evaluations to within 1 % of the {np.degrees(step):g}-degree grid optimum, "
+        f"from scratch (population 64, {len(seeds)} seeds)",
+        ["t [s]", "grid optimum", "reached", "median evals", "max evals"],
+        rows,
+    )
+
+    moved = []
+    for s in seeds:
+        ga = GeneticAlgorithm(chart, ev, GAConfig(seed=s))
+        ga.solve(scen.path.target(0.0))
+        before = ga.evaluations
+        ga.step(scen.path.target(3.0), 0)
+        moved.append(evals_to(ga, scen.path.target(3.0), 0.99 * maps[3.0].optimum()[0], before))
+    done = [m for m in moved if m is not None]
+    after_move = statistics.median(done) if len(done) == len(moved) else None
+    print(
+        f"After the target moves 3 s (t = 0 -> 3 s): median {after_move} evaluations "
+        f"to within 1 % ({len(done)}/{len(moved)} seeds reached it)\n"
+    )
+
+    peak_rows, matched_total, maxima_total = [], 0, 0
+    for t in times:
+        m = maps[t]
+        best = m.optimum()[0]
+        cells = m.local_maxima(min_S=0.5 * best)
+        maxima = (
+            np.stack([m.q1[cells[:, 0]], m.q2[cells[:, 1]]], axis=1)
+            if cells.size
+            else np.zeros((0, 2))
+        )
+        ga = GeneticAlgorithm(chart, ev, GAConfig(seed=0))
+        peaks = ga.solve(scen.path.target(t)).peaks
+        Zp = np.array([p.z for p in peaks]).reshape(-1, 2)
+        near = [
+            bool(Zp.size) and float(np.min(np.max(np.abs(Zp - z), axis=1))) < ga.config.niche_radius
+            for z in maxima
+        ]
+        matched_total += sum(near)
+        maxima_total += len(maxima)
+        peak_rows.append([f"{t:g}", str(len(maxima)), str(len(peaks)), str(sum(near))])
+    print_table(
+        "GA peaks against the grid's local maxima (S >= half the optimum)",
+        ["t [s]", "grid maxima", "GA peaks", "maxima with a GA peak within the niche radius"],
+        peak_rows,
+    )
+
+    result = {
+        "bench": "ga",
+        "scenario": scen.name,
+        "generation_s": generation_s,
+        "evals_to_1pct": evals,
+        "evals_to_1pct_after_move": after_move,
+        "grid_step_deg": float(np.degrees(step)),
+        "grid_maxima_matched": [matched_total, maxima_total],
+    }
+    if args.baseline:
+        compare_with_baseline(result, args.baseline)
+    emit(result)
+
+
+if __name__ == "__main__":
+    main()

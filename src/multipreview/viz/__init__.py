@@ -1,0 +1,1 @@
+"""Seeing it: matplotlib figures of maps and runs."""
