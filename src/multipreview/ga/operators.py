@@ -110,7 +110,7 @@ class GaussianMutation(Mutation):
 
 
 @njit(cache=True)
-def _clearing(Z, fitness, order, radius, capacity, keep):  # type: ignore[no-untyped-def]
+def _clearing(Z, fitness, order, radius, capacity, keep):
     P, k = Z.shape
     winners = np.empty(P, dtype=np.int64)
     counts = np.empty(P, dtype=np.int64)
