@@ -101,6 +101,7 @@ def amsip_map(
     step: float = np.radians(0.5),
     seeds: int = 8,
     seed: int = 0,
+    starts: list[NDArray[np.float64]] | None = None,
 ) -> AMSIPMap:
     """Compute the AMSIP distribution at ``target`` on a grid of ``step`` [rad].
 
@@ -112,6 +113,8 @@ def amsip_map(
         seeds: full-IK solutions from random starts added to the chart's home as
             flood seeds (so that feasible islands not connected to home are found).
         seed: random seed of those starts.
+        starts: flood from these configurations only (e.g. one, for the map of one
+            branch); overrides the home and the random seeds.
     """
     q1, q2 = grid_axes(chart, step)
     A, B = q1.size, q2.size
@@ -121,14 +124,15 @@ def amsip_map(
     status = np.full((A, B), -1, dtype=np.int8)
     # seeds: home and random full-IK solutions, snapped to their cells
     rng = np.random.default_rng(seed)
-    starts = [chart.home] + [
-        r.q
-        for r in (
-            solve_task(chart.robot, chart.task, target, q0)
-            for q0 in chart.robot.random_configurations(seeds, rng)
-        )
-        if r.success
-    ]
+    if starts is None:
+        starts = [chart.home] + [
+            r.q
+            for r in (
+                solve_task(chart.robot, chart.task, target, q0)
+                for q0 in chart.robot.random_configurations(seeds, rng)
+            )
+            if r.success
+        ]
     zi = chart.redundant_index
     S = np.full((A, B), -np.inf)
     floods: list[tuple[NDArray[np.float64], NDArray[np.int8]]] = []

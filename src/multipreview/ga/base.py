@@ -256,19 +256,22 @@ class GeneticAlgorithm:
         order = np.argsort(-rank, kind="stable")[: cfg.population]
         return Population(pool.Z[order], pool.Q[order], pool.S[order], pool.status[order])
 
-    def step(self, target: HandTarget, generations: int = 1) -> GAResult:
+    def step(self, target: HandTarget, generations: int = 1, reevaluate: bool = True) -> GAResult:
         """Follow a (moving) target: re-evaluate the living population there, then evolve.
 
         The first call creates the population. Each individual keeps its genes and is
         warm-started from its own last solution, so a target that moved a little
-        costs a few Newton iterations, not a new search.
+        costs a few Newton iterations, not a new search. With ``reevaluate=False``
+        the parents keep the S of the previous target (stale by the little the
+        target moved) and only the children are evaluated at the new one: half the
+        cost, for a controller that re-evaluates every few periods.
         """
         if generations < 0:
             raise MultipreviewError(f"generations must be >= 0, got {generations}")
         self._target = target
         if self.population is None:
             self.reset(target)
-        else:
+        elif reevaluate:
             P = self.population
             self.population = self._survivors(self.fitness(P.Z, P.Q, target))
         for _ in range(generations):
@@ -342,9 +345,23 @@ class GeneticAlgorithm:
         _, S = self._solve_S(worse.z + frac * (better.z - worse.z), worse.q)
         return bool(np.all(S >= worse.S))  # an infeasible gap (-inf) is a valley
 
-    def _climb(self, p: Peak) -> Peak:
+    def climb(self, p: Peak, target: HandTarget | None = None, h: float | None = None) -> Peak:
+        """Pattern search from ``p``: steps of h along each gene, h halved down to 1e-3 rad.
+
+        Args:
+            p: the start (its S is recomputed at the target).
+            target: where (default: the last target of :meth:`step`).
+            h: first step [rad] (default a quarter of the niche radius).
+        """
+        if target is not None:
+            self._target = target
+        Q, S = self._solve_S(p.z[None, :], p.q)
+        p = Peak(p.z, Q[0], float(S[0]))
+        return self._climb(p, h)
+
+    def _climb(self, p: Peak, h: float | None = None) -> Peak:
         """Pattern search from ``p``: steps of h along each gene, h halved to 1e-3 rad."""
-        h = self.config.niche_radius / 4
+        h = self.config.niche_radius / 4 if h is None else h
         k = p.z.size
         dirs = np.vstack([np.eye(k), -np.eye(k)])
         while h >= 1e-3:
