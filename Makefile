@@ -17,8 +17,9 @@ $(VENV)/.installed-dev: $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $@ $(VENV)/.installed
 
+# The paper's comparison on the PA10 (Sec. 6): four controllers, figures, summary.
 demo: $(VENV)/.installed
-	$(BIN)/multipreview info pa10
+	$(BIN)/multipreview compare pa10-paper --out out/pa10-paper
 
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests benchmarks

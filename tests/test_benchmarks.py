@@ -23,6 +23,17 @@ def _run(script: str, *args: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def test_controller_benchmark_runs():
+    result = _run("bench_controller.py")
+    assert result["bench"] == "controller"
+    assert set(result["step_median_s"]) == {
+        "NoPreview",
+        "SinglePreview",
+        "MultiPreview",
+        "GlobalReference",
+    }
+
+
 def test_ga_benchmark_runs():
     result = _run("bench_ga.py")
     assert result["bench"] == "ga" and set(result["generation_s"]) == {"16", "64"}

@@ -5,6 +5,7 @@ Commands:
     urdf ROBOT [--arg name=value ...]            the expanded URDF
     evaluate ROBOT --scene FILE --q ... [--json] AMSIP of configurations (Eqs. 24-26, S)
     map SCENARIO --t 0,3,... --out DIR           AMSIP distributions (Figs. 12-18)
+    compare SCENARIO --out DIR                   the four controllers, figures, summary
 """
 
 from __future__ import annotations
@@ -208,6 +209,101 @@ def _cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
+SUMMARY_COLUMNS = (
+    ("collisions", "collisions", "{:d}"),
+    ("safe_stops", "safe stops", "{:d}"),
+    ("min_potential", "min Phi", "{:.1f}"),
+    ("min_S", "min S", "{:.4f}"),
+    ("mean_S", "mean S", "{:.4f}"),
+    ("max_hand_error_m", "max hand error [mm]", "{:.4f}"),
+    ("step_time_median_s", "step median [ms]", "{:.3f}"),
+    ("step_time_p95_s", "step p95 [ms]", "{:.3f}"),
+)
+
+
+def summary_table(controllers: dict[str, dict[str, Any]]) -> str:
+    """The markdown table of ``summary.json``'s controllers."""
+    head = "| controller | " + " | ".join(c[1] for c in SUMMARY_COLUMNS) + " |"
+    rows = [head, "|" + "---|" * (len(SUMMARY_COLUMNS) + 1)]
+    for name, s in controllers.items():
+        cells = []
+        for key, _, fmt in SUMMARY_COLUMNS:
+            v = s[key]
+            if key == "max_hand_error_m" or key.startswith("step_time"):
+                v *= 1e3
+            cells.append(fmt.format(v))
+        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from multipreview.distribution import amsip_map
+    from multipreview.preview import CONTROLLERS
+    from multipreview.scenario import load_scenario
+    from multipreview.simulation import SimulationConfig, simulate
+    from multipreview.viz import figures
+
+    scen = load_scenario(args.scenario)
+    names = args.controllers or list(CONTROLLERS)
+    unknown = [n for n in names if n not in CONTROLLERS]
+    if unknown:
+        raise MultipreviewError(
+            f"unknown controller(s) {unknown}; controllers are: {list(CONTROLLERS)}"
+        )
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    config = SimulationConfig(period=args.period, duration=args.duration)
+    runs = {}
+    for name in names:
+        run = simulate(scen, CONTROLLERS[name](scen), config, progress=not args.quiet)
+        run.save(out / "runs" / f"{name}.npz")
+        runs[name] = run
+        s = run.summary()
+        stop = f", safe stop at {s['safe_stop']['t']:.2f} s" if s["safe_stop"] else ""
+        print(
+            f"{name}: mean S {s['mean_S']:.4f}, min S {s['min_S']:.4f}, collisions "
+            f"{s['collisions']}{stop}, step {s['step_time_median_s'] * 1e3:.2f} ms",
+            flush=True,
+        )
+    figures.potential_figure(runs, out / "potential.png", ["SinglePreview", "MultiPreview"])
+    figures.amsip_time_figure(runs, out / "amsip.png")
+    for name, run in runs.items():
+        figures.snapshots_figure(run, scen, out / f"snapshots_{name}.png")
+    if not args.no_maps:
+        from multipreview.evaluator import make_evaluator
+
+        ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
+        chart = scen.chart()
+        red = chart.redundant_index
+        end = min(r.t[-1] for r in runs.values())
+        for t in np.arange(0.0, end + 1e-9, args.map_every):
+            m = amsip_map(chart, ev, scen.path.target(float(t)), step=np.radians(args.map_step))
+            marks = []
+            for name, marker in (("MultiPreview", "x"), ("SinglePreview", "o")):
+                if name in runs:
+                    k = int(np.argmin(np.abs(runs[name].t - t)))
+                    marks.append((runs[name].q[k, red], marker, name))
+            figures.map_figure(
+                m,
+                f"{scen.name}: AMSIP distribution at t = {t:g} s",
+                out / f"map_t{t:g}.png",
+                markers=marks,
+            )
+    controllers = {n: r.summary() for n, r in runs.items()}
+    doc = {
+        "scenario": scen.name,
+        "duration_s": config.duration or scen.duration,
+        "period_s": config.period,
+        "controllers": controllers,
+    }
+    (out / "summary.json").write_text(json.dumps(doc, indent=2))
+    table = summary_table(controllers)
+    (out / "summary.md").write_text(f"# {scen.name}\n\n{table}\n")
+    print()
+    print(table)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every command."""
     parser = argparse.ArgumentParser(
@@ -249,6 +345,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-ga", action="store_true", help="do not mark the GA's peaks")
     p.add_argument("--seed", type=int, default=0, help="GA seed")
     p.set_defaults(func=_cmd_map)
+    help_text = "run the four controllers on a scenario; write figures and a summary"
+    p = sub.add_parser("compare", help=help_text, description=help_text)
+    p.add_argument("scenario", help="scenario name (pa10-paper, planar4) or TOML file")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--controllers",
+        type=lambda v: v.split(","),
+        default=None,
+        help="comma-separated subset (default: all four)",
+    )
+    p.add_argument(
+        "--duration", type=float, default=None, help="simulated time [s] (default: the path)"
+    )
+    p.add_argument("--period", type=float, default=0.01, help="control period [s] (default 0.01)")
+    p.add_argument("--map-step", type=float, default=1.0, help="map grid step [deg] (default 1)")
+    p.add_argument("--map-every", type=float, default=3.0, help="map interval [s] (default 3)")
+    p.add_argument("--no-maps", action="store_true", help="skip the AMSIP maps")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_compare)
     return parser
 
 

@@ -6,7 +6,8 @@ redundancy chart and evaluated by the batched evaluator.
 The other joints are not a function of (q1, q2): the inverse kinematics has
 several branches (elbow, wrist). The grid is flooded from seeds (the chart's home
 and full-IK solutions from random starts), each cell warm-started from a solved
-neighbour, so that one flood follows one continuous branch. A seed whose cell
+neighbour, so that one flood follows one continuous branch (a solution that jumps
+more than :data:`MAX_JUMP` from its neighbour's is left to another flood). A seed whose cell
 lands on a branch already flooded is skipped; each other seed floods anew, and
 the map keeps, per cell, the best S over the branches found. Infeasible cells
 are kept apart by cause.
@@ -22,7 +23,11 @@ from numpy.typing import NDArray
 from multipreview.chart import FastChart, HandTarget, RedundancyChart, solve_task
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import Evaluator
-from multipreview.fastkin import CONVERGED, JOINT_LIMIT
+from multipreview.fastkin import CONVERGED, JOINT_LIMIT, NO_CONVERGENCE
+
+#: Largest joint change [rad] from a neighbour's solution to a cell's within one flood;
+#: beyond it the solve jumped to another IK branch (near a singularity of the chart).
+MAX_JUMP = 0.5
 
 #: Cell causes.
 FEASIBLE, IK_FAILED, JOINT_LIMIT_CELL, COLLISION = 0, 1, 2, 3
@@ -184,6 +189,9 @@ def _flood(
     while frontier_a.size:
         Z = np.stack([q1[frontier_a], q2[frontier_b]], axis=1)
         Qs, st, _ = fast.solve_raw(Z, target, np.ascontiguousarray(warm))
+        # a solution far from its warm start jumped to another branch: not this flood's
+        jumped = np.max(np.abs(Qs - warm), axis=1) > MAX_JUMP
+        st = np.where((st == CONVERGED) & jumped, np.int8(NO_CONVERGENCE), st).astype(np.int8)
         status[frontier_a, frontier_b] = st
         Q[frontier_a, frontier_b] = Qs
         solved = st == CONVERGED

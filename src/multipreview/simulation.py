@@ -5,7 +5,9 @@ joint speed limits are enforced by first scaling the null-space part (the hand
 keeps tracking), and only if the hand part alone exceeds them by scaling all
 (the hand slows, recorded); q is integrated (Euler) and kept inside the joint
 limits. A controller that finds no safe sequence stops the hand safely: the run
-ends there, with the time and the reason.
+ends there, with the time and the reason. So does the safety monitor, which
+checks every next configuration before it is taken: a step that would bring a
+link into the object (S < 0) is not taken, the hand stops, and the link is named.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from multipreview.chart import task_residual
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import make_evaluator
 from multipreview.kinematics import Configuration
-from multipreview.preview.base import ControlState, Controller
+from multipreview.preview.base import Controller, ControlState
 from multipreview.scenario import Scenario
 
 
@@ -117,8 +119,11 @@ class Run:
         """Write the arrays as ``.npz`` and the summary and events beside it as ``.json``."""
         path = Path(path).with_suffix(".npz")
         path.parent.mkdir(parents=True, exist_ok=True)
-        arrays = {k: v for k, v in asdict(self).items() if isinstance(v, np.ndarray)}
-        np.savez_compressed(path, scenario=self.scenario, controller=self.controller, **arrays)
+        arrays: dict[str, Any] = {
+            k: v for k, v in asdict(self).items() if isinstance(v, np.ndarray)
+        }
+        arrays.update(scenario=np.array(self.scenario), controller=np.array(self.controller))
+        np.savez_compressed(path, **arrays)
         doc = {
             "scenario": self.scenario,
             "controller": self.controller,
@@ -151,7 +156,7 @@ class Run:
 def _limit_speed(
     dq_task: NDArray[np.float64], dq_null: NDArray[np.float64], vmax: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], bool]:
-    """Scale the null-space part to respect the speed limits; all of dq if the hand part alone exceeds."""
+    """Respect the speed limits: scale the null-space part (or all, if the hand part exceeds)."""
     if np.any(np.abs(dq_task) > vmax):
         scale = float(np.min(vmax / np.maximum(np.abs(dq_task + dq_null), 1e-300)))
         return (dq_task + dq_null) * min(1.0, scale), True
@@ -179,7 +184,7 @@ def simulate(
     cfg = config or SimulationConfig()
     robot = scenario.robot
     duration = cfg.duration if cfg.duration is not None else scenario.duration
-    steps = int(round(duration / cfg.period))
+    steps = round(duration / cfg.period)
     ev = make_evaluator(robot, scenario.task, scenario.scene, "fast")
     vmax = robot.velocity_limit
     q = scenario.initial_configuration.copy()
@@ -196,10 +201,10 @@ def simulate(
             total=steps + 1, desc=f"{scenario.name}: {controller.name}", unit="step", leave=False
         )
     was_colliding = False
+    e = ev.evaluate(q)  # then each step's is the safety monitor's look at the next q
     for k in range(steps + 1):
         t = k * cfg.period
         conf = Configuration(robot, q)
-        e = ev.evaluate(q)
         res = task_residual(conf, scenario.task, scenario.path.target(t))
         pos_rows = scenario.task.rows < 3
         t0 = time.perf_counter()
@@ -209,11 +214,13 @@ def simulate(
         if colliding and not was_colliding:
             events.append({"kind": "collision", "t": t, "distances": e.distances[0].tolist()})
         was_colliding = colliding
+        rot_err = float(np.linalg.norm(res[~pos_rows])) if (~pos_rows).any() else 0.0
         for key, value in (
-            ("t", t), ("q", q.copy()), ("q_ref", out.q_ref), ("hand_error", float(np.linalg.norm(res[pos_rows]))),
-            ("hand_rotation_error", float(np.linalg.norm(res[~pos_rows])) if (~pos_rows).any() else 0.0),
-            ("distances", e.distances[0]), ("potential", float(e.potential[0])), ("volumes", e.volumes[0]),
-            ("amsi", float(e.amsi[0])), ("S", float(e.S[0])), ("imaginary", out.imaginary),
+            ("t", t), ("q", q.copy()), ("q_ref", out.q_ref),
+            ("hand_error", float(np.linalg.norm(res[pos_rows]))), ("hand_rotation_error", rot_err),
+            ("distances", e.distances[0]), ("potential", float(e.potential[0])),
+            ("volumes", e.volumes[0]), ("amsi", float(e.amsi[0])), ("S", float(e.S[0])),
+            ("imaginary", out.imaginary),
             ("sequence", out.sequence), ("step_time", elapsed),
         ):  # fmt: skip
             rec[key].append(value)
@@ -230,14 +237,18 @@ def simulate(
         q_next = q + dq * cfg.period
         clipped = np.clip(q_next, robot.lower, robot.upper)
         if np.any(clipped != q_next):
-            events.append(
-                {
-                    "kind": "joint_limit",
-                    "t": t,
-                    "joints": np.flatnonzero(clipped != q_next).tolist(),
-                }
+            hit = np.flatnonzero(clipped != q_next).tolist()
+            events.append({"kind": "joint_limit", "t": t, "joints": hit})
+        e_next = ev.evaluate(clipped)
+        if e_next.S[0] < 0 <= e.S[0]:  # the safety monitor
+            link = int(np.argmin(e_next.distances[0]))
+            reason = (
+                f"safety monitor: the next step would bring link {link + 1} "
+                f"({robot.tips[link]}) into the scene"
             )
-        q = clipped
+            events.append({"kind": "safe_stop", "t": t, "reason": reason})
+            break
+        q, e = clipped, e_next
     if bar is not None:
         bar.close()
     p = max((len(x) for x in rec["sequence"]), default=0)

@@ -1,6 +1,6 @@
 """Preview control: no preview, single and multi preview, and a global reference."""
 
-from multipreview.preview.base import ControlOutput, Controller, ControlState, Gains
+from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
 from multipreview.preview.global_reference import GlobalPlan, GlobalReference, plan_global
 from multipreview.preview.multi_preview import MultiPreview, SinglePreview
 from multipreview.preview.no_preview import NoPreview

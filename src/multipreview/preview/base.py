@@ -110,7 +110,7 @@ class Controller(ABC):
 
     @abstractmethod
     def reference(self, state: ControlState) -> ControlOutput:
-        """Choose ``q_ref`` (and report imaginary manipulators); ``dq`` is filled by :meth:`step`."""
+        """Choose ``q_ref`` and report the imaginary manipulators (:meth:`step` fills ``dq``)."""
 
     def hand_velocity(self, state: ControlState) -> NDArray[np.float64]:
         """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)``."""

@@ -20,12 +20,12 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
+from multipreview.chart import FastChart, RedundancyChart
 from multipreview.distribution import AMSIPMap, amsip_map
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import Evaluator, make_evaluator
 from multipreview.fastkin import CONVERGED
-from multipreview.chart import FastChart, RedundancyChart
-from multipreview.preview.base import ControlOutput, Controller, ControlState, Gains
+from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
 from multipreview.scenario import LinePath, Scenario
 
 
@@ -110,6 +110,11 @@ def plan_global(
     """
     times = np.arange(0.0, path.duration + 1e-9, stage)
     maps = maps or branch_maps(chart, evaluator, path, times, q0, step)
+    empty = [k for k, m in enumerate(maps) if not np.isfinite(m.S).any()]
+    if empty:  # the branch ends: plan up to the last stage with a feasible cell
+        times, maps = times[: empty[0]], maps[: empty[0]]
+    if len(maps) == 0:
+        raise MultipreviewError("no feasible cell at t = 0 on the arm's branch: no global plan")
     vmax = chart.robot.velocity_limit[chart.redundant_index]
     # the speed limit over one stage, plus one cell for snapping to the grid
     window = np.ceil(vmax * stage / step).astype(np.intp) + 1
@@ -125,14 +130,15 @@ def plan_global(
         values.append(V)
     if not np.isfinite(V).any():
         raise MultipreviewError("no sequence of feasible cells along the path: no global plan")
-    cells = [np.unravel_index(int(np.argmax(V)), V.shape)]
+    last = np.unravel_index(int(np.argmax(V)), V.shape)
+    cells: list[tuple[int, int]] = [(int(last[0]), int(last[1]))]
     for V_prev in reversed(values[:-1]):
         a, b = cells[-1]
         wa, wb = int(window[0]), int(window[1])
         lo_a, lo_b = max(0, a - wa), max(0, b - wb)
         box = V_prev[lo_a : a + wa + 1, lo_b : b + wb + 1]
         i, j = np.unravel_index(int(np.argmax(box)), box.shape)
-        cells.append((lo_a + i, lo_b + j))
+        cells.append((lo_a + int(i), lo_b + int(j)))
     cells = cells[::-1]
     C = np.array(cells, dtype=np.intp)
     Z = np.array([[m.q1[a], m.q2[b]] for m, (a, b) in zip(maps, cells, strict=True)])
@@ -177,6 +183,12 @@ class GlobalReference(Controller):
             self.reset(state)
         assert self.plan is not None
         q = np.asarray(state.conf.q)
+        if state.t > self.plan.times[-1] + 1e-9 and state.t < self.scenario.duration:
+            return ControlOutput(
+                np.zeros_like(q), q.copy(),
+                stop=f"the global plan ends at t = {self.plan.times[-1]:.2f} s: no feasible cell "
+                "on the arm's branch after it",
+            )  # fmt: skip
         tt = min(state.t + self.lead, float(self.plan.times[-1]))
         z = np.array([np.interp(tt, self.plan.times, self.plan.Z[:, k]) for k in range(2)])
         q_ref = q.copy()

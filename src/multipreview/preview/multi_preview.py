@@ -12,7 +12,7 @@ from multipreview.errors import MultipreviewError
 from multipreview.evaluator import make_evaluator
 from multipreview.fastkin import CONVERGED
 from multipreview.ga import GAConfig, GeneticAlgorithm, Peak
-from multipreview.preview.base import ControlOutput, Controller, ControlState, Gains
+from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
 from multipreview.scenario import Scenario
 
 
@@ -99,7 +99,7 @@ class MultiPreview(Controller):
 
     def future_times(self, t: float) -> NDArray[np.float64]:
         """``t_i* = t + i T``, i = 1..p."""
-        return t + self.interval * np.arange(1, self.previews + 1)
+        return np.asarray(t + self.interval * np.arange(1, self.previews + 1), dtype=float)
 
     def reset(self, state: ControlState) -> None:
         """Converge each GA at its first future time."""

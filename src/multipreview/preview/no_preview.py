@@ -7,7 +7,7 @@ import numpy as np
 from multipreview.chart import FastChart
 from multipreview.evaluator import make_evaluator
 from multipreview.fastkin import CONVERGED
-from multipreview.preview.base import ControlOutput, Controller, ControlState, Gains
+from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
 from multipreview.scenario import Scenario
 
 
