@@ -198,7 +198,11 @@ def simulate(
         from tqdm import tqdm
 
         bar = tqdm(
-            total=steps + 1, desc=f"{scenario.name}: {controller.name}", unit="step", leave=False
+            total=steps + 1,
+            desc=f"{scenario.name}: {controller.name}",
+            unit="step",
+            leave=False,
+            disable=None,
         )
     was_colliding = False
     e = ev.evaluate(q)  # then each step's is the safety monitor's look at the next q

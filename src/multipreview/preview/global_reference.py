@@ -71,17 +71,22 @@ def branch_maps(
     """Maps of one IK branch at each time, each flooded from the previous map's best cell."""
     fast = FastChart(chart)
     maps: list[AMSIPMap] = []
-    seed = q0
+    seeds = q0[None, :]
+    red = chart.redundant_index
     for t in times:
         target = path.target(float(t))
-        z = seed[chart.redundant_index][None, :]
-        q, status, _ = fast.solve_raw(np.ascontiguousarray(z), target, seed[None, :])
-        starts = [q[0]] if status[0] == CONVERGED else [seed]
-        m = amsip_map(chart, evaluator, target, step=step, starts=starts)
+        # the first of the previous map's best cells whose configuration continues here
+        Q, status, _ = fast.solve_raw(np.ascontiguousarray(seeds[:, red]), target, seeds)
+        ok = np.flatnonzero(status == CONVERGED)
+        m = amsip_map(
+            chart, evaluator, target, step=step, starts=[Q[ok[0]] if ok.size else seeds[0]]
+        )
         maps.append(m)
         if np.isfinite(m.S).any():
-            a, b = np.unravel_index(int(np.argmax(m.S)), m.S.shape)
-            seed = m.Q[a, b]
+            flat = np.argsort(-m.S, axis=None)[:10]
+            cells = np.stack(np.unravel_index(flat, m.S.shape), axis=1)
+            cells = cells[np.isfinite(m.S[cells[:, 0], cells[:, 1]])]
+            seeds = np.ascontiguousarray(m.Q[cells[:, 0], cells[:, 1]])
     return maps
 
 
