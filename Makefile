@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test lint typecheck pytest clean urdf
+.PHONY: demo test lint typecheck pytest clean urdf figures
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -40,3 +40,9 @@ clean:
 urdf: $(VENV)/.installed
 	$(BIN)/multipreview urdf pa10 > urdf/pa10.urdf
 	$(BIN)/multipreview urdf planar4 > urdf/planar4.urdf
+
+# The README's figures and tables (docs/), from the commands that make them.
+figures: $(VENV)/.installed
+	$(BIN)/multipreview compare pa10-paper --out docs/pa10-paper --quiet
+	$(BIN)/multipreview compare planar4 --out docs/planar4 --quiet --no-maps
+	$(BIN)/multipreview map pa10-paper --t 0,9 --out docs/maps

@@ -6,6 +6,7 @@ Commands:
     evaluate ROBOT --scene FILE --q ... [--json] AMSIP of configurations (Eqs. 24-26, S)
     map SCENARIO --t 0,3,... --out DIR           AMSIP distributions (Figs. 12-18)
     compare SCENARIO --out DIR                   the four controllers, figures, summary
+    view RUN.npz [--html OUT.html]                the run in meshcat (browser), or a replay page
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -275,12 +277,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
         chart = scen.chart()
         red = chart.redundant_index
-        end = min(r.t[-1] for r in runs.values())
+        end = max(r.t[-1] for r in runs.values())
         for t in np.arange(0.0, end + 1e-9, args.map_every):
             m = amsip_map(chart, ev, scen.path.target(float(t)), step=np.radians(args.map_step))
             marks = []
             for name, marker in (("MultiPreview", "x"), ("SinglePreview", "o")):
-                if name in runs:
+                if name in runs and runs[name].t[-1] >= t - 1e-9:
                     k = int(np.argmin(np.abs(runs[name].t - t)))
                     marks.append((runs[name].q[k, red], marker, name))
             figures.map_figure(
@@ -302,6 +304,36 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     print()
     print(table)
     return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from multipreview.scenario import load_scenario
+    from multipreview.simulation import Run
+    from multipreview.viz.viewer import RunViewer
+
+    run = Run.load(args.run)
+    scen = load_scenario(args.scenario or run.scenario)
+    viewer = RunViewer(scen, previews=max(1, run.imaginary.shape[1]))
+    frames = viewer.animate(run, fps=args.fps)
+    path = scen.path.position(0.0)
+    viewer.set_camera(path + np.array([1.6, -1.6, 1.6]), path)
+    if args.html:
+        out = Path(args.html)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(viewer.html())
+        print(f"{run.controller} on {scen.name}: {frames} frames -> {out} (open it in a browser)")
+        if args.screenshot:
+            from multipreview.viz.viewer import screenshot
+
+            print(f"screenshot -> {screenshot(out, args.screenshot)}")
+        return 0
+    print(f"{run.controller} on {scen.name}: {frames} frames at {viewer.vis.url()}")
+    print("open the URL, then 'Open Controls' > Animations to play; Ctrl-C to quit")
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -364,6 +396,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-maps", action="store_true", help="skip the AMSIP maps")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_compare)
+    help_text = "show a run in meshcat (browser), or write a self-contained replay page"
+    p = sub.add_parser("view", help=help_text, description=help_text)
+    p.add_argument("run", help="a run file written by compare (runs/NAME.npz)")
+    p.add_argument("--scenario", help="scenario (default: the one named in the run)")
+    p.add_argument("--html", help="write a self-contained HTML replay here instead of serving")
+    p.add_argument(
+        "--fps", type=float, default=25.0, help="animation frames per second of run time"
+    )
+    p.add_argument(
+        "--screenshot", help="with --html: also render it to this PNG (headless Chromium)"
+    )
+    p.set_defaults(func=_cmd_view)
     return parser
 
 

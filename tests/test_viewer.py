@@ -1,0 +1,71 @@
+"""The meshcat views, and the exported replay rendered by headless Chromium."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import meshcat
+import numpy as np
+import pytest
+from PIL import Image
+
+from multipreview.cli import main
+from multipreview.kinematics import Configuration
+from multipreview.preview import MultiPreview
+from multipreview.scenario import load_scenario
+from multipreview.simulation import SimulationConfig, simulate
+from multipreview.viz.viewer import RunViewer, draw_avoidance_ellipsoids, screenshot, show_robot
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("pa10-paper")
+
+
+@pytest.fixture(scope="module")
+def run_file(scenario, tmp_path_factory):
+    run = simulate(scenario, MultiPreview(scenario), SimulationConfig(duration=0.3))
+    return run.save(tmp_path_factory.mktemp("run") / "MultiPreview.npz")
+
+
+def _screenshot(page: Path, out: Path) -> np.ndarray:
+    return np.asarray(Image.open(screenshot(page, out)).convert("RGB")).astype(int)
+
+
+def test_exported_replay_renders_in_chromium(run_file, tmp_path, capsys):
+    page = tmp_path / "replay.html"
+    assert main(["view", str(run_file), "--html", str(page)]) == 0
+    html = page.read_text()
+    assert "<html" in html.lower() and len(html) > 100_000  # the viewer's JS is inlined
+    empty = tmp_path / "empty.html"
+    empty.write_text(meshcat.Visualizer().static_html())
+    shot = _screenshot(page, tmp_path / "replay.png")
+    blank = _screenshot(empty, tmp_path / "empty.png")
+    assert shot.shape == blank.shape == (600, 800, 3)
+    changed = np.any(np.abs(shot - blank) > 30, axis=2).sum()
+    assert changed > 0.03 * shot.shape[0] * shot.shape[1], f"only {changed} pixels differ"
+    # colours of the scene: the PA10's blue column and the beam's red-orange
+    r, g, b = shot[..., 0], shot[..., 1], shot[..., 2]
+    red = (r > 150) & (g < 120) & (b < 100)
+    blue = (b > 100) & (r < 90) & (g < 120) & (b - r > 60)
+    assert red.sum() > 50, "the overhang's colour is missing"
+    assert (blue & ~np.any(np.abs(blank - shot) < 10, axis=2)).sum() > 50, (
+        "the arm's blue is missing"
+    )
+
+
+def test_python_api(scenario):
+    vis = meshcat.Visualizer()
+    viz = show_robot(scenario.robot, scenario.initial_configuration, scenario.scene, vis)
+    assert viz.model.nq == 7
+    conf = Configuration(scenario.robot, scenario.initial_configuration)
+    assert draw_avoidance_ellipsoids(vis, conf, scenario.task) >= 4
+    viewer = RunViewer(scenario, vis=vis)
+    viewer.show(scenario.initial_configuration, np.full((3, 7), np.nan))  # hidden ghosts
+    html = viewer.html()
+    assert "potential_shell" in html or len(html) > 100_000
+
+
+def test_view_errors(capsys, tmp_path):
+    assert main(["view", str(tmp_path / "missing.npz"), "--html", str(tmp_path / "x.html")]) == 2
+    assert "run file not found" in capsys.readouterr().err
