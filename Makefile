@@ -22,8 +22,8 @@ demo: $(VENV)/.installed
 	$(BIN)/multipreview compare pa10-paper --out out/pa10-paper
 
 lint: $(VENV)/.installed-dev
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks notebooks
+	$(BIN)/ruff format --check src tests benchmarks notebooks
 
 typecheck: $(VENV)/.installed-dev
 	$(BIN)/mypy
