@@ -46,3 +46,4 @@ figures: $(VENV)/.installed
 	$(BIN)/multipreview compare pa10-paper --out docs/pa10-paper --quiet
 	$(BIN)/multipreview compare planar4 --out docs/planar4 --quiet --no-maps
 	$(BIN)/multipreview map pa10-paper --t 0,9 --out docs/maps
+	$(BIN)/multipreview view docs/pa10-paper/runs/MultiPreview.npz --html docs/pa10-paper/replay.html --screenshot docs/pa10-paper/replay.png

@@ -117,3 +117,34 @@ def test_bad_scene_files_name_file_and_field(tmp_path: Path, text: str, match: s
 def test_missing_scene_lists_shipped():
     with pytest.raises(SceneError, match=r"not found.*'pa10-paper'"):
         load_scene("no-such-scene")
+
+
+def _cube_stl(path: Path, half: float) -> None:
+    """An ASCII STL of the cube [-half, half]^3 (12 triangles)."""
+    v = np.array([[x, y, z] for x in (-half, half) for y in (-half, half) for z in (-half, half)])
+    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+             (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]  # fmt: skip
+    lines = ["solid cube"]
+    for a, b, c in faces:
+        lines += ["facet normal 0 0 0", "outer loop"]
+        lines += [f"vertex {x} {y} {z}" for x, y, z in (v[a], v[b], v[c])]
+        lines += ["endloop", "endfacet"]
+    path.write_text("\n".join([*lines, "endsolid cube"]) + "\n")
+
+
+def test_mesh_shape_matches_the_box(tmp_path: Path, planar4):
+    from multipreview.evaluator import make_evaluator
+
+    _cube_stl(tmp_path / "cube.stl", 0.1)
+    common = "xyz = [0.3, 0.4, 0.0]\n"
+    head = 'safety_distance = 0.05\n[[shapes]]\nname = "s"\n'
+    (tmp_path / "mesh.toml").write_text(f'{head}type = "mesh"\nfile = "cube.stl"\n{common}')
+    (tmp_path / "box.toml").write_text(f'{head}type = "box"\nsize = [0.2, 0.2, 0.2]\n{common}')
+    Q = planar4.random_configurations(20, np.random.default_rng(5))
+    box = make_evaluator(planar4, "x y", load_scene(tmp_path / "box.toml"), "reference").evaluate(Q)
+    for backend in ("reference", "fast"):
+        mesh = make_evaluator(planar4, "x y", load_scene(tmp_path / "mesh.toml"), backend).evaluate(
+            Q
+        )
+        clear = box.distances > 1e-3
+        assert np.allclose(mesh.distances[clear], box.distances[clear], atol=1e-6), backend

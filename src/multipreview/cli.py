@@ -315,6 +315,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     scen = load_scenario(args.scenario or run.scenario)
     viewer = RunViewer(scen, previews=max(1, run.imaginary.shape[1]))
     frames = viewer.animate(run, fps=args.fps)
+    mid = run.t.size // 3  # the page opens on a state with its imaginary manipulators
+    viewer.show(run.q[mid], run.imaginary[mid])
     path = scen.path.position(0.0)
     viewer.set_camera(path + np.array([1.6, -1.6, 1.6]), path)
     if args.html:

@@ -206,50 +206,16 @@ def _segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndar
 
 
 @njit(cache=True, error_model="numpy")
-def _one(
-    q,
-    R_par,
-    p_par,
-    axis,
-    prismatic,
-    tip_local,
-    rows,
-    generic,
-    cap_joint,
-    cap_a,
-    cap_b,
-    cap_r,
-    cap_link,
-    obs_kind,
-    obs_R,
-    obs_p,
-    obs_param,
-    Rw,
-    pw,
-    aw,
-    tips,
-    J,
-    A,
-    Qm,
-    v,
-    B,
-    sig,
-    wa,
-    wb,
-    ta,
-    tb,
-    h,
-    z0,
-    z1,
-    R0,
-    rot,
-    tsort,
-    col,
-    ranks_out,
-    vol_out,
-    dist_out,
-):  # pragma: no cover - compiled
-    """Evaluate one configuration; return True if the row needs the reference backend."""
+def _one(q, model, rows, generic, caps, obs, S, ranks_out, vol_out, dist_out):
+    """Evaluate one configuration; return True if the row needs the reference backend.
+
+    ``model``, ``caps`` and ``obs`` are the array groups of :mod:`multipreview.evaluator.fast`;
+    ``S`` is the scratch of :func:`_scratch`.
+    """
+    R_par, p_par, axis, prismatic, tip_local = model
+    cap_joint, cap_a, cap_b, cap_r, cap_link = caps
+    obs_kind, obs_R, obs_p, obs_param = obs
+    Rw, pw, aw, tips, J, A, Qm, v, B, sig, wa, wb, ta, tb, h, z0, z1, R0, rot, tsort, col = S
     n = q.shape[0]
     m = rows.shape[0]
     kd = n - m
@@ -417,203 +383,34 @@ def _one(
 
 
 @njit(cache=True, error_model="numpy")
-def _evaluate_range(
-    start,
-    stop,
-    Q,
-    R_par,
-    p_par,
-    axis,
-    prismatic,
-    tip_local,
-    rows,
-    generic,
-    cap_joint,
-    cap_a,
-    cap_b,
-    cap_r,
-    cap_link,
-    obs_kind,
-    obs_R,
-    obs_p,
-    obs_param,
-    ranks,
-    vols,
-    dists,
-    flags,
-):  # pragma: no cover - compiled
-    n = Q.shape[1]
-    m = rows.shape[0]
-    kd = n - m
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    aw = np.empty((n, 3))
-    tips = np.empty((n, 3))
-    J = np.empty((n, m, n))
-    A = np.empty((n, m))
-    Qm = np.empty((n, n))
-    v = np.empty(n)
-    B = np.empty((m, max(kd, 1)))
-    sig = np.empty(max(kd, 1))
-    wa = np.empty(3)
-    wb = np.empty(3)
-    ta = np.empty(3)
-    tb = np.empty(3)
-    h = np.empty(3)
-    z0 = np.empty(3)
-    z1 = np.empty(3)
-    R0 = np.empty((3, 3))
-    rot = np.empty((3, 3))
-    tsort = np.empty(8)
-    col = np.empty(6)
-    for k in range(start, stop):
-        flags[k] = _one(
-            Q[k],
-            R_par,
-            p_par,
-            axis,
-            prismatic,
-            tip_local,
-            rows,
-            generic,
-            cap_joint,
-            cap_a,
-            cap_b,
-            cap_r,
-            cap_link,
-            obs_kind,
-            obs_R,
-            obs_p,
-            obs_param,
-            Rw,
-            pw,
-            aw,
-            tips,
-            J,
-            A,
-            Qm,
-            v,
-            B,
-            sig,
-            wa,
-            wb,
-            ta,
-            tb,
-            h,
-            z0,
-            z1,
-            R0,
-            rot,
-            tsort,
-            col,
-            ranks[k],
-            vols[k],
-            dists[k],
-        )
+def _scratch(n, m):
+    kd = max(n - m, 1)
+    return (
+        np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
+        np.empty((n, m, n)), np.empty((n, m)), np.empty((n, n)), np.empty(n),
+        np.empty((m, kd)), np.empty(kd), np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+        np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)), np.empty((3, 3)),
+        np.empty(8), np.empty(6),
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
-def evaluate_serial(
-    Q,
-    R_par,
-    p_par,
-    axis,
-    prismatic,
-    tip_local,
-    rows,
-    generic,
-    cap_joint,
-    cap_a,
-    cap_b,
-    cap_r,
-    cap_link,
-    obs_kind,
-    obs_R,
-    obs_p,
-    obs_param,
-    ranks,
-    vols,
-    dists,
-    flags,
-):  # pragma: no cover - compiled
+def _evaluate_range(start, stop, Q, model, rows, generic, caps, obs, ranks, vols, dists, flags):
+    S = _scratch(Q.shape[1], rows.shape[0])
+    for k in range(start, stop):
+        flags[k] = _one(Q[k], model, rows, generic, caps, obs, S, ranks[k], vols[k], dists[k])
+
+
+@njit(cache=True, error_model="numpy")
+def evaluate_serial(Q, model, rows, generic, caps, obs, ranks, vols, dists, flags):
     """Evaluate every row of Q on the calling thread."""
-    _evaluate_range(
-        0,
-        Q.shape[0],
-        Q,
-        R_par,
-        p_par,
-        axis,
-        prismatic,
-        tip_local,
-        rows,
-        generic,
-        cap_joint,
-        cap_a,
-        cap_b,
-        cap_r,
-        cap_link,
-        obs_kind,
-        obs_R,
-        obs_p,
-        obs_param,
-        ranks,
-        vols,
-        dists,
-        flags,
-    )
+    _evaluate_range(0, Q.shape[0], Q, model, rows, generic, caps, obs, ranks, vols, dists, flags)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def evaluate_parallel(
-    Q,
-    R_par,
-    p_par,
-    axis,
-    prismatic,
-    tip_local,
-    rows,
-    generic,
-    cap_joint,
-    cap_a,
-    cap_b,
-    cap_r,
-    cap_link,
-    obs_kind,
-    obs_R,
-    obs_p,
-    obs_param,
-    ranks,
-    vols,
-    dists,
-    flags,
-    n_chunks,
-):  # pragma: no cover - compiled
+def evaluate_parallel(Q, model, rows, generic, caps, obs, ranks, vols, dists, flags, n_chunks):
     """Evaluate the rows of Q in ``n_chunks`` chunks over numba's threads."""
     N = Q.shape[0]
     for c in prange(n_chunks):
-        _evaluate_range(
-            c * N // n_chunks,
-            (c + 1) * N // n_chunks,
-            Q,
-            R_par,
-            p_par,
-            axis,
-            prismatic,
-            tip_local,
-            rows,
-            generic,
-            cap_joint,
-            cap_a,
-            cap_b,
-            cap_r,
-            cap_link,
-            obs_kind,
-            obs_R,
-            obs_p,
-            obs_param,
-            ranks,
-            vols,
-            dists,
-            flags,
-        )
+        start, stop = c * N // n_chunks, (c + 1) * N // n_chunks
+        _evaluate_range(start, stop, Q, model, rows, generic, caps, obs, ranks, vols, dists, flags)

@@ -10,6 +10,8 @@ numerically delicate are recomputed by the reference backend.
 
 from __future__ import annotations
 
+from typing import Any
+
 import coal
 import numba
 import numpy as np
@@ -106,8 +108,8 @@ class FastEvaluator(Evaluator):
         ]
         self._coal = SceneDistances(robot, scene, self.shapes)
 
-    def _kernel_args(self) -> tuple[NDArray[np.generic], ...]:
-        return (*self._joints, self._rows, self._generic, *self._caps, *self._obs)
+    def _kernel_args(self) -> tuple[Any, ...]:
+        return (self._joints, self._rows, self._generic, self._caps, self._obs)
 
     def link_geometry(self, Q: NDArray[np.float64]) -> LinkGeometry:
         """Ranks, volumes and distances from the kernel (+ Coal pairs, + flagged rows)."""

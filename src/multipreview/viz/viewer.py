@@ -236,7 +236,12 @@ def screenshot(page: str | Path, out: str | Path, size: tuple[int, int] = (800, 
     exe = shutil.which("chromium") or shutil.which("chromium-browser")
     if exe is None:
         raise MultipreviewError("headless Chromium is needed: apt-get install chromium")
-    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(page.parent))
+
+    class Quiet(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, format: str, *args: object) -> None:
+            pass
+
+    handler = functools.partial(Quiet, directory=str(page.parent))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     out.parent.mkdir(parents=True, exist_ok=True)
