@@ -396,22 +396,32 @@ class FastChart:
         self._upper = np.ascontiguousarray(chart.robot.upper)
 
     def solve_raw(
-        self, Z: NDArray[np.float64], target: HandTarget, Q0: NDArray[np.float64]
+        self,
+        Z: NDArray[np.float64],
+        target: HandTarget | Sequence[HandTarget],
+        Q0: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.float64]]:
         """Hot path: ``Z (N, k)``, warm starts ``Q0 (N, nq)`` -> ``Q, status codes, residual``.
 
-        The arrays must be C-contiguous float64 of the right shapes (not checked).
-        Status codes are those of :mod:`multipreview.fastkin`.
+        ``target`` is one hand target for all rows, or one per row. The arrays must be
+        C-contiguous float64 of the right shapes (not checked). Status codes are those
+        of :mod:`multipreview.fastkin`.
         """
         from multipreview import fastkin
 
         Q = np.array(Q0, dtype=float, order="C")
         N = Q.shape[0]
+        if isinstance(target, HandTarget):
+            P = np.ascontiguousarray(np.broadcast_to(target.position, (N, 3)))
+            R = np.ascontiguousarray(np.broadcast_to(target.rotation, (N, 3, 3)))
+        else:
+            P = np.ascontiguousarray([t.position for t in target], dtype=float)
+            R = np.ascontiguousarray([t.rotation for t in target], dtype=float)
         status = np.empty(N, dtype=np.int8)
         residual = np.empty(N)
         args = (
             Q, Z, self._red, self._free, self._lower, self._upper, self._arrays,
-            target.position, target.rotation, self._rows, self.chart.tolerance,
+            P, R, self._rows, self.chart.tolerance,
             self.max_iterations, status, residual,
         )  # fmt: skip
         if self.threads > 1 and N > 1:

@@ -390,7 +390,7 @@ def _chart_range(
     S = _scratch(Q.shape[1], rows.shape[0])
     for k in range(start, stop):
         st, nr, _ = chart_newton(
-            Q[k], Z[k], red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, S
+            Q[k], Z[k], red, free, lower, upper, arrs, p_d[k], R_d[k], rows, tol, max_iter, S
         )
         status[k] = st
         residual[k] = nr
@@ -400,7 +400,10 @@ def _chart_range(
 def chart_batch_serial(
     Q, Z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, status, residual
 ):
-    """Chart solves for every row (in place on Q, the warm starts), on this thread."""
+    """Chart solves for every row (in place on Q, the warm starts), on this thread.
+
+    ``p_d (N, 3)`` and ``R_d (N, 3, 3)`` are each row's hand target.
+    """
     _chart_range(
         0,
         Q.shape[0],

@@ -297,7 +297,7 @@ class GeneticAlgorithm:
                     break
         return self.result(target, polish=True)
 
-    def peaks(self, max_peaks: int = 8, polish: bool = False) -> list[Peak]:
+    def peaks(self, max_peaks: int = 8, polish: bool = False, merge: bool = True) -> list[Peak]:
         """Distinct local optima of the living population, best first.
 
         The clearing winners, less those on a better peak's hill: by the hill-valley
@@ -310,6 +310,9 @@ class GeneticAlgorithm:
                 the genes, a few dozen evaluations each) and merge those that meet.
                 Without it (the real-time use) the lesser niches are representatives,
                 not yet optima.
+            merge: run the hill-valley test (3 evaluations per pair of nearby winners).
+                Without it, points on the slopes of one peak crowd the list (a preview
+                controller then misses the reachable peaks further down).
         """
         P = self.population
         if P is None or self._target is None:
@@ -325,7 +328,9 @@ class GeneticAlgorithm:
             if len(accepted) >= max_peaks:
                 break
             near = [a for a in accepted if np.max(np.abs(a.z - c.z)) < 3 * r]
-            if any(np.max(np.abs(a.z - c.z)) < 1e-2 or self._same_hill(a, c) for a in near):
+            if any(
+                np.max(np.abs(a.z - c.z)) < 1e-2 or (merge and self._same_hill(a, c)) for a in near
+            ):
                 continue
             accepted.append(c)
         return accepted
@@ -374,9 +379,9 @@ class GeneticAlgorithm:
                 h /= 2
         return p
 
-    def result(self, target: HandTarget, polish: bool = False) -> GAResult:
-        """The current peaks, or a clear "no feasible configuration" message."""
-        peaks = self.peaks(polish=polish)
+    def result(self, target: HandTarget, polish: bool = False, merge: bool = True) -> GAResult:
+        """The current peaks (see :meth:`peaks`), or a clear "no feasible configuration"."""
+        peaks = self.peaks(polish=polish, merge=merge)
         if peaks:
             return GAResult(peaks, True, "ok", self.evaluations, self.generations)
         P = self.population

@@ -116,14 +116,11 @@ class MultiPreview(Controller):
         if np.any(np.abs(q_to - q_from) > self.reach * (t_to - t_from) / self.interval + 1e-12):
             return False
         red = self.chart.redundant_index
-        for f in (0.25, 0.5, 0.75):
-            z = q_from[red] + f * (q_to[red] - q_from[red])
-            q0 = (q_from + f * (q_to - q_from))[None, :]
-            target = self.scenario.path.target(t_from + f * (t_to - t_from))
-            Q, status, _ = self._fast.solve_raw(np.ascontiguousarray(z[None, :]), target, q0)
-            if status[0] != CONVERGED or not self.evaluator(Q)[0] > 0:
-                return False
-        return True
+        f = np.array([0.25, 0.5, 0.75])[:, None]
+        Q0 = np.ascontiguousarray(q_from + f * (q_to - q_from))
+        targets = [self.scenario.path.target(t_from + x * (t_to - t_from)) for x in f[:, 0]]
+        Q, status, _ = self._fast.solve_raw(np.ascontiguousarray(Q0[:, red]), targets, Q0)
+        return bool(np.all(status == CONVERGED) and np.all(self.evaluator(Q) > 0))
 
     def select(
         self, t: float, q: NDArray[np.float64], stages: list[list[Peak]]
@@ -149,18 +146,19 @@ class MultiPreview(Controller):
                 cache[key] = self.transition_safe(a, ta, stages[stage][i_to].q, float(times[stage]))
             return cache[key]
 
-        best: tuple[list[int], float] = ([], -np.inf)
-        for seq in itertools.product(*(range(len(s)) for s in stages)):
-            total, prev, depth = 0.0, -1, 0
-            for stage, i in enumerate(seq):
-                p = stages[stage][i]
-                if not p.S > 0 or not ok(stage, prev, i):
-                    break
-                total += p.S
-                prev, depth = i, depth + 1
-            if depth and (depth, total) > (len(best[0]), best[1]):
-                best = (list(seq[:depth]), total)
-        return best
+        # longest first, then best first: the first sequence whose moves are all safe
+        # wins, so most transitions are never checked (each check costs chart solves)
+        for depth in range(len(stages), 0, -1):
+            ranked = sorted(
+                itertools.product(*(range(len(s)) for s in stages[:depth])),
+                key=lambda seq: -sum(stages[k][i].S for k, i in enumerate(seq)),
+            )
+            for seq in ranked:
+                if all(stages[k][i].S > 0 for k, i in enumerate(seq)) and all(
+                    ok(k, seq[k - 1] if k else -1, i) for k, i in enumerate(seq)
+                ):
+                    return list(seq), float(sum(stages[k][i].S for k, i in enumerate(seq)))
+        return [], -np.inf
 
     def reference(self, state: ControlState) -> ControlOutput:
         """Step the GAs, select the sequence, and form ``q_ref`` (Eq. 27-28)."""
