@@ -419,11 +419,11 @@ class FastChart:
             R = np.ascontiguousarray([t.rotation for t in target], dtype=float)
         status = np.empty(N, dtype=np.int8)
         residual = np.empty(N)
-        args = (
-            Q, Z, self._red, self._free, self._lower, self._upper, self._arrays,
-            P, R, self._rows, self.chart.tolerance,
-            self.max_iterations, status, residual,
+        problem = (
+            self._red, self._free, self._lower, self._upper, self._arrays, self._rows,
+            self.chart.tolerance, self.max_iterations,
         )  # fmt: skip
+        args = (Q, np.ascontiguousarray(Z, dtype=float), problem, P, R, status, residual)
         if self.threads > 1 and N > 1:
             fastkin.chart_batch_parallel(*args, min(N, 4 * self.threads))
         else:

@@ -369,24 +369,8 @@ def _scratch(n, m):
 
 
 @njit(cache=True, error_model="numpy")
-def _chart_range(
-    start,
-    stop,
-    Q,
-    Z,
-    red,
-    free,
-    lower,
-    upper,
-    arrs,
-    p_d,
-    R_d,
-    rows,
-    tol,
-    max_iter,
-    status,
-    residual,
-):
+def _chart_range(start, stop, Q, Z, problem, p_d, R_d, status, residual):
+    red, free, lower, upper, arrs, rows, tol, max_iter = problem
     S = _scratch(Q.shape[1], rows.shape[0])
     for k in range(start, stop):
         st, nr, _ = chart_newton(
@@ -397,55 +381,19 @@ def _chart_range(
 
 
 @njit(cache=True, error_model="numpy")
-def chart_batch_serial(
-    Q, Z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, status, residual
-):
+def chart_batch_serial(Q, Z, problem, p_d, R_d, status, residual):
     """Chart solves for every row (in place on Q, the warm starts), on this thread.
 
+    ``problem`` is ``(red, free, lower, upper, arrays, rows, tol, max_iter)``;
     ``p_d (N, 3)`` and ``R_d (N, 3, 3)`` are each row's hand target.
     """
-    _chart_range(
-        0,
-        Q.shape[0],
-        Q,
-        Z,
-        red,
-        free,
-        lower,
-        upper,
-        arrs,
-        p_d,
-        R_d,
-        rows,
-        tol,
-        max_iter,
-        status,
-        residual,
-    )
+    _chart_range(0, Q.shape[0], Q, Z, problem, p_d, R_d, status, residual)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def chart_batch_parallel(
-    Q, Z, red, free, lower, upper, arrs, p_d, R_d, rows, tol, max_iter, status, residual, n_chunks
-):
+def chart_batch_parallel(Q, Z, problem, p_d, R_d, status, residual, n_chunks):
     """Chart solves for every row, in ``n_chunks`` chunks over numba's threads."""
     N = Q.shape[0]
     for c in prange(n_chunks):
-        _chart_range(
-            c * N // n_chunks,
-            (c + 1) * N // n_chunks,
-            Q,
-            Z,
-            red,
-            free,
-            lower,
-            upper,
-            arrs,
-            p_d,
-            R_d,
-            rows,
-            tol,
-            max_iter,
-            status,
-            residual,
-        )
+        start, stop = c * N // n_chunks, (c + 1) * N // n_chunks
+        _chart_range(start, stop, Q, Z, problem, p_d, R_d, status, residual)

@@ -24,7 +24,6 @@ Errors name the file and the key (``pa10-paper.toml: [path].start: ...``).
 from __future__ import annotations
 
 import os
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -35,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from multipreview._toml import read_toml
 from multipreview.chart import HandTarget, RedundancyChart, solve_task
 from multipreview.errors import MultipreviewError, choices
 from multipreview.kinematics import TaskSpace
@@ -246,15 +246,5 @@ def load_scenario(spec: str | os.PathLike[str]) -> Scenario:
     Raises:
         ScenarioError: unknown name, missing file, bad TOML or an invalid key.
     """
-    text = os.fspath(spec)
-    shipped = builtin_scenarios()
-    path = shipped.get(text, Path(text))
-    if not path.is_file():
-        raise ScenarioError(
-            f"scenario not found: {text}; shipped scenarios are: {choices(shipped)}"
-        )
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
+    data, path = read_toml(spec, builtin_scenarios(), "scenario", ScenarioError)
     return parse_scenario(data, path)

@@ -22,7 +22,6 @@ shape's z axis; a capsule's length is that of its segment); mesh: ``file``
 from __future__ import annotations
 
 import os
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +33,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from multipreview._arrays import readonly
+from multipreview._toml import read_toml
 from multipreview.errors import SceneError, choices
 from multipreview.robot import data_dir
 
@@ -245,18 +245,5 @@ def load_scene(spec: str | os.PathLike[str]) -> Scene:
     Raises:
         SceneError: unknown name, missing file, bad TOML, or an invalid field.
     """
-    text = os.fspath(spec)
-    shipped = builtin_scenes()
-    if text in shipped:
-        path = shipped[text]
-    else:
-        path = Path(text)
-        if not path.is_file():
-            raise SceneError(
-                f"scene file not found: {path}; shipped scenes are: {choices(shipped)}"
-            )
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{path}: not valid TOML: {exc}") from exc
+    data, path = read_toml(spec, builtin_scenes(), "scene", SceneError)
     return parse_scene(data, path)

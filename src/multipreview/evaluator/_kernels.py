@@ -57,6 +57,21 @@ def _point_box_dist2(x0: float, x1: float, x2: float, h0: float, h1: float, h2: 
     return s
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _axis_terms(a: float, d: float, h: float, tm: float) -> tuple[float, float]:
+    """One axis's part of the squared distance's quadratic on an interval: (d^2, d (a -+ h)).
+
+    ``tm`` is a parameter inside the interval; the axis is active when the segment is
+    outside the slab ``|x| <= h`` there.
+    """
+    x = a + tm * d
+    if x > h:
+        return d * d, d * (a - h)
+    if x < -h:
+        return d * d, d * (a + h)
+    return 0.0, 0.0
+
+
 @njit(cache=True, error_model="numpy")
 def _segment_box_sdf(a: np.ndarray, b: np.ndarray, h: np.ndarray, ts: np.ndarray) -> float:
     """Signed distance from segment [a, b] to a centred axis-aligned box of half sizes h.
@@ -92,29 +107,10 @@ def _segment_box_sdf(a: np.ndarray, b: np.ndarray, h: np.ndarray, ts: np.ndarray
     for iv in range(nt - 1):
         ta, tb = ts[iv], ts[iv + 1]
         tm = 0.5 * (ta + tb)
-        qa = 0.0
-        qb = 0.0
-        x = a0 + tm * d0
-        if x > h0:
-            qa += d0 * d0
-            qb += d0 * (a0 - h0)
-        elif x < -h0:
-            qa += d0 * d0
-            qb += d0 * (a0 + h0)
-        x = a1 + tm * d1
-        if x > h1:
-            qa += d1 * d1
-            qb += d1 * (a1 - h1)
-        elif x < -h1:
-            qa += d1 * d1
-            qb += d1 * (a1 + h1)
-        x = a2 + tm * d2
-        if x > h2:
-            qa += d2 * d2
-            qb += d2 * (a2 - h2)
-        elif x < -h2:
-            qa += d2 * d2
-            qb += d2 * (a2 + h2)
+        qa0, qb0 = _axis_terms(a0, d0, h0, tm)
+        qa1, qb1 = _axis_terms(a1, d1, h1, tm)
+        qa2, qb2 = _axis_terms(a2, d2, h2, tm)
+        qa, qb = qa0 + qa1 + qa2, qb0 + qb1 + qb2
         if qa == 0.0:  # the midpoint is inside all three slabs: the segment enters the box
             best = 0.0
             break
