@@ -57,7 +57,7 @@ def main() -> None:
 
     gen_rows, generation_s = [], {}
     for P in pops:
-        ga = GeneticAlgorithm(chart, ev, GAConfig(population=P, elites=max(2, P // 8), seed=0))
+        ga = GeneticAlgorithm(chart, ev, GAConfig(population=P, seed=0))
         target = scen.path.target(0.0)
         ga.solve(target, max_generations=60)
         t = time_call(

@@ -73,10 +73,9 @@ REPRODUCE = [
     new_code_cell(QUICK),
     new_code_cell(
         "from IPython.display import Image, Markdown, display\n"
-        "from multipreview.cli import summary_table\n"
         "from multipreview.preview import CONTROLLERS\n"
         "from multipreview.scenario import load_scenario\n"
-        "from multipreview.simulation import SimulationConfig, simulate\n"
+        "from multipreview.simulation import SimulationConfig, simulate, summary_table\n"
         "from multipreview.viz import figures\n\n"
         'scen = load_scenario("pa10-paper")\n'
         "config = SimulationConfig(duration=0.5 if QUICK else None)\n"

@@ -146,5 +146,5 @@ def test_config_validation():
 
     with pytest.raises(MultipreviewError, match="population"):
         GAConfig(population=2)
-    with pytest.raises(MultipreviewError, match="elites"):
-        GAConfig(population=8, elites=8)
+    with pytest.raises(MultipreviewError, match="niche_radius > 0"):
+        GAConfig(niche_radius=0.0)

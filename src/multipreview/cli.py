@@ -211,38 +211,11 @@ def _cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
-SUMMARY_COLUMNS = (
-    ("collisions", "collisions", "{:d}"),
-    ("safe_stops", "safe stops", "{:d}"),
-    ("min_potential", "min Phi", "{:.1f}"),
-    ("min_S", "min S", "{:.4f}"),
-    ("mean_S", "mean S", "{:.4f}"),
-    ("max_hand_error_m", "max hand error [mm]", "{:.4f}"),
-    ("step_time_median_s", "step median [ms]", "{:.3f}"),
-    ("step_time_p95_s", "step p95 [ms]", "{:.3f}"),
-)
-
-
-def summary_table(controllers: dict[str, dict[str, Any]]) -> str:
-    """The markdown table of ``summary.json``'s controllers."""
-    head = "| controller | " + " | ".join(c[1] for c in SUMMARY_COLUMNS) + " |"
-    rows = [head, "|" + "---|" * (len(SUMMARY_COLUMNS) + 1)]
-    for name, s in controllers.items():
-        cells = []
-        for key, _, fmt in SUMMARY_COLUMNS:
-            v = s[key]
-            if key == "max_hand_error_m" or key.startswith("step_time"):
-                v *= 1e3
-            cells.append(fmt.format(v))
-        rows.append(f"| {name} | " + " | ".join(cells) + " |")
-    return "\n".join(rows)
-
-
 def _cmd_compare(args: argparse.Namespace) -> int:
     from multipreview.distribution import amsip_map
     from multipreview.preview import CONTROLLERS
     from multipreview.scenario import load_scenario
-    from multipreview.simulation import SimulationConfig, simulate
+    from multipreview.simulation import SimulationConfig, simulate, summary_table
     from multipreview.viz import figures
 
     scen = load_scenario(args.scenario)

@@ -20,7 +20,7 @@ import sys
 import xml.dom.minidom
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
@@ -188,7 +188,6 @@ class Robot:
     hand: str
     tips: tuple[str, ...]
     source: Path | None = None
-    package_dirs: tuple[str, ...] = field(default=())
 
     @property
     def nq(self) -> int:
@@ -421,5 +420,4 @@ def load_robot(
         hand=hand_name,
         tips=tips,
         source=path,
-        package_dirs=tuple(package_dirs),
     )

@@ -21,9 +21,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from multipreview.errors import MultipreviewError, ShapeError, choices
-from multipreview.kinematics import TaskSpace
-from multipreview.manipulability import KIND_NAMES, ellipsoid_kind, generic_ranks
+from multipreview.errors import MultipreviewError, choices
+from multipreview.kinematics import Configuration, TaskSpace
+from multipreview.manipulability import KIND_NAMES, ellipsoid_kind, generic_ranks, link_volumes
 from multipreview.potential import (
     configuration_potential,
     evaluation_value,
@@ -166,6 +166,10 @@ class Evaluator(ABC):
         """Number of intermediate links L = n - 1."""
         return self.robot.nq - 1
 
+    def volumes_at(self, conf: Configuration) -> tuple[NDArray[np.float64], NDArray[np.int_]]:
+        """Volumes and ranks at one configuration by SVD of ``M_i`` (the reference maths)."""
+        return link_volumes(self.task.select(conf.link_jacobians()), self.generic_ranks)
+
     @abstractmethod
     def link_geometry(self, Q: NDArray[np.float64]) -> LinkGeometry:
         """Ranks, volumes and distances for a checked batch ``Q: (N, nq)``."""
@@ -212,12 +216,6 @@ class Evaluator(ABC):
         """``S`` alone for a batch ``(N,)``: the GA's hot path (no per-link record)."""
         QQ = self.robot.check_batch(Q)
         return self._values(QQ, self.link_geometry(QQ))[1]
-
-
-def check_batch_shape(Q: NDArray[np.float64], nq: int) -> None:
-    """Guard for backends called directly (not through :meth:`Evaluator.evaluate`)."""
-    if Q.ndim != 2 or Q.shape[1] != nq:
-        raise ShapeError(f"Q must have shape (N, {nq}), got {Q.shape}")
 
 
 BACKENDS: dict[str, type[Evaluator]] = {}

@@ -24,7 +24,6 @@ from multipreview.evaluator.base import Evaluator, LinkGeometry, register_backen
 from multipreview.evaluator.reference import SceneDistances
 from multipreview.fastkin import model_arrays
 from multipreview.kinematics import Configuration, TaskSpace
-from multipreview.manipulability import link_volumes
 from multipreview.robot import Robot
 from multipreview.scene import Scene
 
@@ -106,7 +105,7 @@ class FastEvaluator(Evaluator):
             for b in range(len(scene.shapes))
             if not (analytic_link[a] and analytic_obs[b])
         ]
-        self._coal = SceneDistances(robot, scene, self.shapes)
+        self._coal = SceneDistances(scene, self.shapes)
 
     def _kernel_args(self) -> tuple[Any, ...]:
         return (self._joints, self._rows, self._generic, self._caps, self._obs)
@@ -137,10 +136,7 @@ class FastEvaluator(Evaluator):
                 extra = self._coal.link_distances(data, L, self.coal_pairs)
                 dists[k] = np.minimum(dists[k], extra)
         for row in np.flatnonzero(flags):
-            conf = Configuration(self.robot, Qc[row])
-            vols[row], ranks[row] = link_volumes(
-                self.task.select(conf.link_jacobians()), self.generic_ranks
-            )
+            vols[row], ranks[row] = self.volumes_at(Configuration(self.robot, Qc[row]))
         #: rows of the last batch recomputed by the reference backend
         self.last_flagged = int(np.count_nonzero(flags))
         return LinkGeometry(ranks, vols, dists)

@@ -14,7 +14,6 @@ from numpy.typing import NDArray
 
 from multipreview.evaluator.base import Evaluator, LinkGeometry, LinkShape, register_backend
 from multipreview.kinematics import Configuration, TaskSpace
-from multipreview.manipulability import link_volumes
 from multipreview.robot import Robot
 from multipreview.scene import Scene
 
@@ -30,8 +29,7 @@ def _request() -> coal.DistanceRequest:
 class SceneDistances:
     """Signed distances from link shapes to the scene's shapes, with Coal."""
 
-    def __init__(self, robot: Robot, scene: Scene, shapes: list[LinkShape]) -> None:
-        self.robot = robot
+    def __init__(self, scene: Scene, shapes: list[LinkShape]) -> None:
         self.shapes = shapes
         self.obstacles = [(s.coal_geometry(), coal.Transform3s(s.placement)) for s in scene.shapes]
         self.request = _request()
@@ -71,7 +69,7 @@ class ReferenceEvaluator(Evaluator):
     def __init__(self, robot: Robot, task: TaskSpace | str, scene: Scene) -> None:
         """See :class:`~multipreview.evaluator.base.Evaluator`."""
         super().__init__(robot, task, scene)
-        self.distances = SceneDistances(robot, scene, self.shapes)
+        self.distances = SceneDistances(scene, self.shapes)
 
     def link_geometry(self, Q: NDArray[np.float64]) -> LinkGeometry:
         """Ranks, volumes and distances, one configuration at a time."""
@@ -81,8 +79,6 @@ class ReferenceEvaluator(Evaluator):
         dist = np.zeros((N, L))
         for k, q in enumerate(Q):
             conf = Configuration(self.robot, q)
-            vols[k], ranks[k] = link_volumes(
-                self.task.select(conf.link_jacobians()), self.generic_ranks
-            )
+            vols[k], ranks[k] = self.volumes_at(conf)
             dist[k] = self.distances.link_distances(conf.data, L)
         return LinkGeometry(ranks, vols, dist)

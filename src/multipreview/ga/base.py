@@ -38,8 +38,8 @@ class GAConfig:
     """GA parameters.
 
     Attributes:
-        population: number of individuals P.
-        elites: niche winners always carried over.
+        population: number of individuals P (every niche winner of parents and
+            children survives; the rest are filled by fitness).
         niche_radius: clearing radius in gene space [rad] (max norm).
         immigrants: fraction of each generation drawn anew, uniformly (exploration).
         ik_iterations: Newton iterations per chart solve; a child that does not
@@ -51,7 +51,6 @@ class GAConfig:
     """
 
     population: int = 64
-    elites: int = 8
     niche_radius: float = 0.2
     immigrants: float = 0.1
     ik_iterations: int = 15
@@ -61,10 +60,6 @@ class GAConfig:
     def __post_init__(self) -> None:
         if self.population < 4:
             raise MultipreviewError(f"population must be >= 4, got {self.population}")
-        if not 0 <= self.elites < self.population:
-            raise MultipreviewError(
-                f"elites must be in 0..{self.population - 1}, got {self.elites}"
-            )
         if self.ik_iterations < 1 or self.mating_radius <= 0:
             raise MultipreviewError(
                 f"need ik_iterations >= 1 and mating_radius > 0, got "

@@ -51,12 +51,10 @@ class ControlState(NamedTuple):
     Attributes:
         t: time [s].
         conf: the kinematics at the current configuration (``conf.q`` is read-only).
-        hand_speed: fraction of the path speed in force (1 normally, 0 after a stop).
     """
 
     t: float
     conf: Configuration
-    hand_speed: float = 1.0
 
 
 @dataclass
@@ -64,7 +62,6 @@ class ControlOutput:
     """One control step's result.
 
     Attributes:
-        dq: ``(nq,)`` commanded joint velocities [rad/s].
         q_ref: ``(nq,)`` the reference configuration of the null-space term.
         imaginary: ``(p, nq)`` the imaginary manipulators' configurations (p = 0: none).
         sequence: ``(p,)`` chosen peak index at each future time (-1: none).
@@ -74,7 +71,6 @@ class ControlOutput:
         dq_null: ``(nq,)`` the null-space part of ``dq``.
     """
 
-    dq: NDArray[np.float64]
     q_ref: NDArray[np.float64]
     imaginary: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
     sequence: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
@@ -82,6 +78,11 @@ class ControlOutput:
     stop: str = ""
     dq_task: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     dq_null: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def dq(self) -> NDArray[np.float64]:
+        """``(nq,)`` the commanded joint velocities [rad/s]: hand part + null-space part."""
+        return self.dq_task + self.dq_null
 
 
 class Controller(ABC):
@@ -110,13 +111,13 @@ class Controller(ABC):
 
     @abstractmethod
     def reference(self, state: ControlState) -> ControlOutput:
-        """Choose ``q_ref`` and report the imaginary manipulators (:meth:`step` fills ``dq``)."""
+        """Choose ``q_ref`` and report the imaginary manipulators (:meth:`step` adds ``dq``)."""
 
     def hand_velocity(self, state: ControlState) -> NDArray[np.float64]:
         """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)``."""
         path = self.scenario.path
         target = path.target(state.t)
-        feed = np.concatenate([path.velocity_at(state.t) * state.hand_speed, np.zeros(3)])
+        feed = np.concatenate([path.velocity_at(state.t), np.zeros(3)])
         return np.asarray(
             feed[self.task.rows] - self.gains.K_p * task_residual(state.conf, self.task, target)
         )
@@ -129,5 +130,5 @@ class Controller(ABC):
         P = np.eye(self.robot.nq) - Jp @ Jn
         dq_task = Jp @ self.hand_velocity(state)
         dq_null = P @ (self.gains.K_v * self.E * (out.q_ref - state.conf.q))
-        out.dq, out.dq_task, out.dq_null = dq_task + dq_null, dq_task, dq_null
+        out.dq_task, out.dq_null = dq_task, dq_null
         return out

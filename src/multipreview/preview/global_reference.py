@@ -190,7 +190,7 @@ class GlobalReference(Controller):
         q = np.asarray(state.conf.q)
         if state.t > self.plan.times[-1] + 1e-9 and state.t < self.scenario.duration:
             return ControlOutput(
-                np.zeros_like(q), q.copy(),
+                q.copy(),
                 stop=f"the global plan ends at t = {self.plan.times[-1]:.2f} s: no feasible cell "
                 "on the arm's branch after it",
             )  # fmt: skip
@@ -200,6 +200,4 @@ class GlobalReference(Controller):
         q_ref[self.chart.redundant_index] = z
         k = int(np.searchsorted(self.plan.times, tt))
         k = min(k, len(self.plan.times) - 1)
-        return ControlOutput(
-            np.zeros_like(q), q_ref, self.plan.Q[k : k + 1], np.array([k]), self.plan.S[k : k + 1]
-        )
+        return ControlOutput(q_ref, self.plan.Q[k : k + 1], np.array([k]), self.plan.S[k : k + 1])

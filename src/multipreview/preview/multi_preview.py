@@ -187,7 +187,6 @@ class MultiPreview(Controller):
         imaginary = np.array([s[0].q if s else np.full_like(q, np.nan) for s in stages])
         if not seq:
             return ControlOutput(
-                np.zeros_like(q),
                 q.copy(),
                 imaginary,
                 np.full(self.previews, -1),
@@ -200,7 +199,6 @@ class MultiPreview(Controller):
         q_ref[red] = w @ chosen[:, red]
         pad = self.previews - len(seq)
         return ControlOutput(
-            np.zeros_like(q),
             q_ref,
             np.vstack([chosen, np.full((pad, q.size), np.nan)]),
             np.array(seq + [-1] * pad),

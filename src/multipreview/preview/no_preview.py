@@ -47,4 +47,4 @@ class NoPreview(Controller):
         grad[~np.isfinite(grad)] = 0.0
         q_ref = q.copy()
         q_ref[self.chart.redundant_index] += self.gain * grad
-        return ControlOutput(np.zeros_like(q), q_ref)
+        return ControlOutput(q_ref)
