@@ -148,3 +148,14 @@ def test_config_validation():
         GAConfig(population=2)
     with pytest.raises(MultipreviewError, match="niche_radius > 0"):
         GAConfig(niche_radius=0.0)
+
+
+def test_cached_winners_equal_a_fresh_clearing(pa10_setup):
+    scen, chart, ev = pa10_setup
+    ga = GeneticAlgorithm(chart, ev, GAConfig(seed=4))
+    ga.step(scen.path.target(0.0), 0)
+    for t in (0.0, 0.5, 1.0):
+        ga.step(scen.path.target(t), generations=3)
+        P = ga.population
+        fresh = clearing(P.Z, P.S, ga.config.niche_radius)
+        assert np.array_equal(ga._winner_mask(), fresh)

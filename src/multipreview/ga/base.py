@@ -168,6 +168,7 @@ class GeneticAlgorithm:
         self.upper = chart.robot.upper[chart.redundant_index].copy()
         self.population: Population | None = None
         self._target: HandTarget | None = None
+        self._winners: tuple[Population, NDArray[np.bool_]] | None = None
         self.evaluations = 0
         self.generations = 0
 
@@ -218,7 +219,7 @@ class GeneticAlgorithm:
         cfg = self.config
         n_imm = round(cfg.immigrants * cfg.population)
         n_child = cfg.population - n_imm
-        winners = clearing(P.Z, P.S, cfg.niche_radius)
+        winners = self._winner_mask()
         shared = np.where(winners, P.S, np.where(np.isfinite(P.S), P.S - 1e6, -np.inf))
         a = self.selection.select(shared, n_child, self.rng)
         b = self.selection.select(shared, n_child, self.rng)
@@ -249,7 +250,19 @@ class GeneticAlgorithm:
         rank = np.where(winners, pool.S + 1e12, pool.S)  # winners before the cleared
         rank[~np.isfinite(pool.S)] = -np.inf
         order = np.argsort(-rank, kind="stable")[: cfg.population]
-        return Population(pool.Z[order], pool.Q[order], pool.S[order], pool.status[order])
+        survivors = Population(pool.Z[order], pool.Q[order], pool.S[order], pool.status[order])
+        # when every winner survives, the pool's winners are the survivors' (a cleared
+        # individual clears no one); otherwise let _winner_mask recompute them
+        self._winners = (survivors, winners[order]) if winners.sum() <= cfg.population else None
+        return survivors
+
+    def _winner_mask(self) -> NDArray[np.bool_]:
+        """The clearing winners of the living population, computed once per population."""
+        P = self.population
+        assert P is not None
+        if self._winners is None or self._winners[0] is not P:
+            self._winners = (P, clearing(P.Z, P.S, self.config.niche_radius))
+        return self._winners[1]
 
     def step(self, target: HandTarget, generations: int = 1, reevaluate: bool = True) -> GAResult:
         """Follow a (moving) target: re-evaluate the living population there, then evolve.
@@ -313,7 +326,7 @@ class GeneticAlgorithm:
         if P is None or self._target is None:
             return []
         r = self.config.niche_radius
-        winners = np.flatnonzero(clearing(P.Z, P.S, r))
+        winners = np.flatnonzero(self._winner_mask())
         cands = [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in winners]
         if polish:
             cands = [self._climb(p) for p in cands]
