@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import base64
+import re
 from pathlib import Path
 
 import meshcat
 import numpy as np
 import pytest
+import umsgpack
 from PIL import Image
 
 from multipreview.cli import main
@@ -54,6 +57,12 @@ def test_exported_replay_renders_in_chromium(run_file, tmp_path, capsys):
     )
 
 
+def _commands(html: str) -> list[dict]:
+    """The meshcat commands a self-contained page carries (base64 msgpack blobs)."""
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
 def test_python_api(scenario):
     vis = meshcat.Visualizer()
     viz = show_robot(scenario.robot, scenario.initial_configuration, scenario.scene, vis)
@@ -62,8 +71,28 @@ def test_python_api(scenario):
     assert draw_avoidance_ellipsoids(vis, conf, scenario.task) >= 4
     viewer = RunViewer(scenario, vis=vis)
     viewer.show(scenario.initial_configuration, np.full((3, 7), np.nan))  # hidden ghosts
-    html = viewer.html()
-    assert "potential_shell" in html or len(html) > 100_000
+    cmds = _commands(viewer.html())
+    paths = {c.get("path", "") for c in cmds}
+    for shape in ("workpiece", "overhang"):
+        assert f"/meshcat/scene/{shape}" in paths
+        assert f"/meshcat/potential_shell/{shape}" in paths
+    assert "/meshcat/path" in paths
+    assert any(p.startswith("/meshcat/actual/visuals/") for p in paths)
+    assert any(p.startswith("/meshcat/ellipsoids/link") for p in paths)
+    hidden = [c for c in cmds if c.get("type") == "set_property" and c.get("property") == "visible"]
+    assert {c["path"] for c in hidden if c["value"] is False} >= {
+        f"/meshcat/imaginary_{i}" for i in (1, 2, 3)
+    }
+
+
+def test_replay_carries_an_animation(scenario, run_file):
+    from multipreview.simulation import Run
+
+    viewer = RunViewer(scenario, vis=meshcat.Visualizer())
+    frames = viewer.animate(Run.load(run_file))
+    cmds = _commands(viewer.html())
+    anims = [c for c in cmds if c.get("type") == "set_animation"]
+    assert frames > 1 and len(anims) == 1 and anims[0]["animations"]
 
 
 def test_view_errors(capsys, tmp_path):
