@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import time
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,34 @@ from multipreview.scenario import load_scenario
 POPULATIONS = (16, 32, 64, 128, 256, 512)
 TIMES = (0.0, 6.0, 12.0, 18.0)
 CAP = 20_000
+
+
+class Timed:
+    """Wraps a callable and adds up the time spent in it."""
+
+    def __init__(self, func) -> None:
+        self.func, self.seconds = func, 0.0
+
+    def __call__(self, *args, **kwargs):
+        """Call the wrapped function, timing it."""
+        t0 = time.perf_counter()
+        try:
+            return self.func(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+
+def generation_parts(ga: GeneticAlgorithm, target, reps: int) -> dict[str, float]:
+    """Mean split of one generation [s]: the chart's IK, the evaluator, the rest (Python)."""
+    chart, evaluator = Timed(ga.fast_chart.solve_raw), Timed(ga.evaluator)
+    ga.fast_chart.solve_raw, ga.evaluator = chart, evaluator
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        ga._generation(target)
+    total = (time.perf_counter() - t0) / reps
+    ga.fast_chart.solve_raw, ga.evaluator = chart.func, evaluator.func
+    c, e = chart.seconds / reps, evaluator.seconds / reps
+    return {"chart": c, "evaluator": e, "rest": total - c - e, "total": total}
 
 
 def evals_to(ga: GeneticAlgorithm, target, goal: float, start_evals: int = 0) -> int | None:
@@ -76,6 +105,14 @@ def main() -> None:
         "One generation, chart IK + S included (1 thread)",
         ["population", "median ms", "p95 ms", "us / individual"],
         gen_rows,
+    )
+    ga = GeneticAlgorithm(chart, ev, GAConfig(population=64, seed=0))
+    ga.solve(scen.path.target(0.0), max_generations=60)
+    parts = generation_parts(ga, scen.path.target(0.0), 50 if args.quick else 500)
+    split = ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in parts.items())
+    print(
+        f"One generation of 64, mean split (1 thread): {split}; "
+        f"chart {parts['chart'] / 64 * 1e6:.1f} us per individual\n"
     )
 
     maps = {t: amsip_map(chart, ev, scen.path.target(t), step=step) for t in (*times, 3.0)}
@@ -151,6 +188,7 @@ def main() -> None:
         "bench": "ga",
         "scenario": scen.name,
         "generation_s": generation_s,
+        "generation_parts_s": parts,
         "evals_to_1pct": evals,
         "evals_to_1pct_after_move": after_move,
         "grid_step_deg": float(np.degrees(step)),

@@ -38,6 +38,9 @@ def test_ga_benchmark_runs():
     result = _run("bench_ga.py")
     assert result["bench"] == "ga" and set(result["generation_s"]) == {"16", "64"}
     assert set(result["evals_to_1pct"]) == {"0"} and "evals_to_1pct_after_move" in result
+    parts = result["generation_parts_s"]
+    assert parts["chart"] > 0 and parts["evaluator"] > 0
+    assert parts["total"] >= parts["chart"] + parts["evaluator"]
 
 
 @pytest.mark.parametrize("script", ["bench_evaluator.py"])

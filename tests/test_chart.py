@@ -15,7 +15,7 @@ from multipreview.chart import (
     task_residual_jacobian,
 )
 from multipreview.kinematics import Configuration, TaskSpace
-from multipreview.paper import PA10_PAPER, TOOL_DOWN
+from multipreview.paper import PA10_PAPER, TOOL_DOWN, PaperPA10
 
 
 @pytest.fixture(scope="module")
@@ -143,5 +143,10 @@ def test_hand_target_validation():
 
 
 def test_paper_reach_margin():
-    frac = PA10_PAPER.reach_fraction(np.linspace(0, 18, 181))
+    """The README's numbers: 68-83 % of reach with our base, 80-97 % with x = -0.3 m."""
+    T = np.linspace(0, 18, 181)
+    frac = PA10_PAPER.reach_fraction(T)
     assert frac.min() > 0.6 and frac.max() < 0.85
+    assert round(frac.min(), 2) == 0.68 and round(frac.max(), 2) == 0.83
+    suggested = PaperPA10(base_xyz=(-0.3, 0.0, 0.0)).reach_fraction(T)
+    assert round(suggested.min(), 2) == 0.80 and round(suggested.max(), 2) == 0.97

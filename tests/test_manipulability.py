@@ -82,6 +82,15 @@ def test_volume_is_continuous_at_a_rank_drop():
     assert vol1.tolist() == [3.0]  # generic rank 1: one axis
 
 
+def _nonzero_product_amsi(J):
+    """AMSI by the formulation's letter: sum over links of the product of non-zero sigmas."""
+    total = 0.0
+    for M in avoidance_matrices(J):
+        s = np.linalg.svd(M, compute_uv=False)
+        total += np.prod(s[s > 1e-9 * max(1.0, s.max())])
+    return total
+
+
 def test_pa10_no_spike_where_s1_and_s3_align(pa10):
     """At S2 = 0 the S1 and S3 axes align; the volumes there match their neighbourhood."""
     task = _task(pa10)
@@ -93,6 +102,10 @@ def test_pa10_no_spike_where_s1_and_s3_align(pa10):
     v0, _ = link_volumes(J0, generic)
     v1, _ = link_volumes(J1, generic)
     assert v0.sum() <= v1.sum() + 1e-9  # continuous: no jump up on the singular line
+    assert v0.sum() == pytest.approx(v1.sum(), rel=0.01)
+    # the formulation's product of the non-zero sigmas jumps 2.6x there (README)
+    formulation = [_nonzero_product_amsi(J) for J in (J0, J1)]
+    assert formulation[0] / formulation[1] == pytest.approx(2.63, abs=0.01)
 
 
 def test_generic_ranks(pa10, planar4):
