@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import math
 import os
 import tomllib
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from multipreview.errors import MultipreviewError, choices
 
@@ -38,3 +43,53 @@ def read_toml(
         return tomllib.loads(path.read_text()), path
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{path}: not valid TOML: {exc}") from exc
+
+
+def check_keys(
+    table: Any, allowed: Iterable[str], where: str, error: type[MultipreviewError]
+) -> dict[str, Any]:
+    """Check that ``table`` is a TOML table holding only ``allowed`` keys.
+
+    Args:
+        table: the parsed value.
+        allowed: the valid keys.
+        where: ``"file: [section]"`` for messages.
+        error: the exception to raise.
+
+    Returns:
+        The table as a dict.
+
+    Raises:
+        error: not a table, or an unknown key (the message lists the valid ones).
+    """
+    if not isinstance(table, dict):
+        raise error(f"{where}: must be a table, got {type(table).__name__} {table!r}")
+    valid = sorted(allowed)
+    extra = sorted(set(table) - set(valid))
+    if extra:
+        raise error(f"{where}: unknown key(s) {choices(extra)}; valid keys are: {choices(valid)}")
+    return dict(table)
+
+
+def number(value: Any, where: str, error: type[MultipreviewError]) -> float:
+    """A finite real number (not a bool or a string).
+
+    Raises:
+        error: anything else; the message names ``where`` and the value.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise error(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def vector(
+    value: Any, size: int, where: str, error: type[MultipreviewError]
+) -> NDArray[np.float64]:
+    """``size`` finite numbers.
+
+    Raises:
+        error: anything else; the message names ``where`` and the value.
+    """
+    if not isinstance(value, list | tuple) or len(value) != size:
+        raise error(f"{where}: expected {size} numbers in a list, got {value!r}")
+    return np.array([number(v, f"{where}[{i}]", error) for i, v in enumerate(value)])

@@ -31,13 +31,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from multipreview._toml import read_toml
-from multipreview.chart import HandTarget, RedundancyChart, solve_task
+from multipreview.chart import RedundancyChart, solve_task
 from multipreview.errors import MultipreviewError, choices
 from multipreview.kinematics import TaskSpace
+from multipreview.path import HandPath, LinePath, PathError, parse_path
+
+__all__ = ["LinePath", "Scenario", "ScenarioError", "load_scenario", "parse_scenario"]
 from multipreview.robot import Robot, data_dir, load_robot
 from multipreview.scene import Scene, builtin_scenes, load_scene
 
@@ -46,50 +48,10 @@ class ScenarioError(MultipreviewError):
     """A scenario file is missing or malformed."""
 
 
-@dataclass(frozen=True)
-class LinePath:
-    """A straight hand path at constant speed (the paper's Eq. 29 is one).
-
-    Attributes:
-        start: ``(3,)`` position at t = 0 [m].
-        velocity: ``(3,)`` [m/s].
-        duration: [s].
-        rotation: ``(3, 3)`` hand orientation, constant.
-    """
-
-    start: NDArray[np.float64]
-    velocity: NDArray[np.float64]
-    duration: float
-    rotation: NDArray[np.float64]
-
-    def position(self, t: ArrayLike) -> NDArray[np.float64]:
-        """Hand position at t [s]: ``(3,)`` or ``(T, 3)``; held at the end after ``duration``."""
-        tt = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
-        return np.asarray(self.start + tt[..., None] * self.velocity)
-
-    def velocity_at(self, t: float) -> NDArray[np.float64]:
-        """Hand velocity at t [m/s] (zero after the end)."""
-        return self.velocity.copy() if 0.0 <= t < self.duration else np.zeros(3)
-
-    def target(self, t: float) -> HandTarget:
-        """The hand target at t."""
-        return HandTarget(self.position(t), self.rotation)
-
-
 def _get(table: Mapping[str, Any], key: str, where: str) -> Any:
     if key not in table:
         raise ScenarioError(f"{where}: missing key {key!r}")
     return table[key]
-
-
-def _vec(value: Any, size: int, where: str) -> NDArray[np.float64]:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{where}: expected {size} numbers, got {value!r}") from exc
-    if arr.shape != (size,) or not np.all(np.isfinite(arr)):
-        raise ScenarioError(f"{where}: expected {size} finite numbers, got {value!r}")
-    return arr
 
 
 _SECTIONS = {"name", "description", "robot", "task", "path", "scene", "controller", "ga"}
@@ -122,7 +84,7 @@ class Scenario:
     task: TaskSpace
     redundant: tuple[str, ...]
     initial_guess: NDArray[np.float64]
-    path: LinePath
+    path: HandPath
     scene_spec: str
     controller: dict[str, Any] = field(default_factory=dict)
     ga: dict[str, Any] = field(default_factory=dict)
@@ -196,16 +158,10 @@ def parse_scenario(data: Mapping[str, Any], source: Path) -> Scenario:
     except MultipreviewError as exc:
         raise ScenarioError(f"{f}: [task].axes: {exc}") from exc
     redundant = tuple(_get(task, "redundant", f"{f}: [task]"))
-    duration = float(_get(path, "duration", f"{f}: [path]"))
-    if not duration > 0:
-        raise ScenarioError(f"{f}: [path].duration: must be > 0, got {duration}")
-    rpy = _vec(path.get("rpy", [0.0, 0.0, 0.0]), 3, f"{f}: [path].rpy")
-    line = LinePath(
-        _vec(_get(path, "start", f"{f}: [path]"), 3, f"{f}: [path].start"),
-        _vec(_get(path, "velocity", f"{f}: [path]"), 3, f"{f}: [path].velocity"),
-        duration,
-        pin.rpy.rpyToMatrix(*rpy),
-    )
+    try:
+        line = parse_path(path, f"{f}: [path]")
+    except PathError as exc:
+        raise ScenarioError(str(exc)) from exc
     guess = np.radians(np.asarray(_get(task, "initial_guess_deg", f"{f}: [task]"), dtype=float))
     scene_file = str(_get(scene, "file", f"{f}: [scene]"))
     if scene_file not in builtin_scenes():

@@ -69,6 +69,8 @@ class Run:
         sequence: ``(T, p)`` chosen peak indices (-1: none).
         step_time: ``(T,)`` the controller's compute time per step [s].
         events: collisions, speed and joint-limit events, and the safe stop, in order.
+        duration: the simulated time asked for [s] (the run may end earlier).
+        tracking_tolerance: hand position error above which the hand has lost the path [m].
     """
 
     scenario: str
@@ -87,6 +89,33 @@ class Run:
     sequence: NDArray[np.int64]
     step_time: NDArray[np.float64]
     events: list[dict[str, Any]] = field(default_factory=list)
+    duration: float = float("nan")
+    tracking_tolerance: float = 1e-3
+
+    @property
+    def period(self) -> float:
+        """The control period [s] (from the recorded times)."""
+        return float(self.t[1] - self.t[0]) if self.t.size > 1 else float("nan")
+
+    def mean_S_full(self) -> float:
+        """Mean of S over the whole asked duration, S counted 0 after an early end.
+
+        Runs that end at different times compare fairly by this, not by ``mean_S``.
+        """
+        if not np.isfinite(self.duration) or self.t.size < 2:
+            return float(self.S.mean())
+        total = round(self.duration / self.period) + 1
+        return float(self.S.sum() / max(total, self.S.size))
+
+    def completed(self) -> bool:
+        """No collision, no safe stop, the hand within tolerance, and the whole duration."""
+        whole = not np.isfinite(self.duration) or self.t[-1] >= self.duration - 0.5 * self.period
+        return bool(
+            whole
+            and not np.any(self.S < 0)
+            and not any(e["kind"] == "safe_stop" for e in self.events)
+            and float(self.hand_error.max()) <= self.tracking_tolerance
+        )
 
     def summary(self) -> dict[str, Any]:
         """The numbers of ``summary.json`` for this controller."""
@@ -100,6 +129,9 @@ class Run:
             "collision_steps": int(collided.sum()),
             "safe_stops": len(stops),
             "safe_stop": stops[0] if stops else None,
+            "completed": self.completed(),
+            "end_time_s": float(self.t[-1]),
+            "mean_S_full": self.mean_S_full(),
             "min_potential": float(self.potential.min()),
             "min_S": float(self.S.min()),
             "mean_S": float(self.S.mean()),
@@ -123,6 +155,9 @@ class Run:
             k: v for k, v in asdict(self).items() if isinstance(v, np.ndarray)
         }
         arrays.update(scenario=np.array(self.scenario), controller=np.array(self.controller))
+        arrays.update(
+            duration=np.array(self.duration), tracking_tolerance=np.array(self.tracking_tolerance)
+        )
         np.savez_compressed(path, **arrays)
         doc = {
             "scenario": self.scenario,
@@ -145,10 +180,14 @@ class Run:
             raise MultipreviewError(f"run file not found: {path}")
         try:
             data = np.load(path, allow_pickle=False)
-            fields = {k: data[k] for k in data.files if k not in ("scenario", "controller")}
+            scalars = ("scenario", "controller", "duration", "tracking_tolerance")
+            fields = {k: data[k] for k in data.files if k not in scalars}
+            extra: dict[str, Any] = {k: float(data[k]) for k in scalars[2:] if k in data.files}
             meta = path.with_suffix(".json")
             events = json.loads(meta.read_text())["events"] if meta.is_file() else []
-            return cls(str(data["scenario"]), str(data["controller"]), events=events, **fields)
+            return cls(
+                str(data["scenario"]), str(data["controller"]), events=events, **fields, **extra
+            )
         except (KeyError, TypeError, ValueError) as exc:
             raise MultipreviewError(f"{path}: not a multipreview run: {exc}") from exc
 
@@ -280,15 +319,19 @@ def simulate(
         sequence=seq,
         step_time=np.array(rec["step_time"]),
         events=events,
+        duration=steps * cfg.period,
     )
 
 
 SUMMARY_COLUMNS = (
+    ("completed", "completed", "{}"),
+    ("end_time_s", "end [s]", "{:.2f}"),
     ("collisions", "collisions", "{:d}"),
     ("safe_stops", "safe stops", "{:d}"),
     ("min_potential", "min Phi", "{:.1f}"),
     ("min_S", "min S", "{:.4f}"),
     ("mean_S", "mean S", "{:.4f}"),
+    ("mean_S_full", "mean S (full)", "{:.4f}"),
     ("max_hand_error_m", "max hand error [mm]", "{:.4f}"),
     ("step_time_median_s", "step median [ms]", "{:.3f}"),
     ("step_time_p95_s", "step p95 [ms]", "{:.3f}"),

@@ -25,8 +25,9 @@ from multipreview.distribution import AMSIPMap, amsip_map
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import Evaluator, make_evaluator
 from multipreview.fastkin import CONVERGED
+from multipreview.path import HandPath
 from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
-from multipreview.scenario import LinePath, Scenario
+from multipreview.scenario import Scenario
 
 
 class GlobalPlan(NamedTuple):
@@ -63,7 +64,7 @@ def _box_max(V: NDArray[np.float64], wa: int, wb: int) -> NDArray[np.float64]:
 def branch_maps(
     chart: RedundancyChart,
     evaluator: Evaluator,
-    path: LinePath,
+    path: HandPath,
     times: NDArray[np.float64],
     q0: NDArray[np.float64],
     step: float,
@@ -93,7 +94,7 @@ def branch_maps(
 def plan_global(
     chart: RedundancyChart,
     evaluator: Evaluator,
-    path: LinePath,
+    path: HandPath,
     q0: NDArray[np.float64],
     stage: float = 1.0,
     step: float = np.radians(2.0),
