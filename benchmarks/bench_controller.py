@@ -31,8 +31,8 @@ def main() -> None:
     duration = 0.2 if args.quick else args.duration
     scen = load_scenario("pa10-paper")
     median, p95, rows = {}, {}, []
-    for name, cls in CONTROLLERS.items():
-        run = simulate(scen, cls(scen), SimulationConfig(duration=duration))
+    for name in CONTROLLERS:
+        run = simulate(scen, scen.controller(name), SimulationConfig(duration=duration))
         median[name] = float(np.median(run.step_time))
         p95[name] = float(np.percentile(run.step_time, 95))
         rows.append([name, str(run.t.size), f"{median[name] * 1e3:.3f}", f"{p95[name] * 1e3:.3f}"])

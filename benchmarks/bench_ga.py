@@ -24,6 +24,7 @@ import numpy as np
 from _common import compare_with_baseline, emit, print_table, time_call
 from multipreview.distribution import amsip_map
 from multipreview.evaluator import make_evaluator
+from multipreview.field import ChartField
 from multipreview.ga import GAConfig, GeneticAlgorithm
 from multipreview.scenario import load_scenario
 
@@ -49,13 +50,14 @@ class Timed:
 
 def generation_parts(ga: GeneticAlgorithm, target, reps: int) -> dict[str, float]:
     """Mean split of one generation [s]: the chart's IK, the evaluator, the rest (Python)."""
-    chart, evaluator = Timed(ga.fast_chart.solve_raw), Timed(ga.evaluator)
-    ga.fast_chart.solve_raw, ga.evaluator = chart, evaluator
+    field = ga.field
+    chart, evaluator = Timed(field.fast.solve_raw), Timed(field.evaluator)
+    field.fast.solve_raw, field.evaluator = chart, evaluator  # type: ignore[method-assign]
     t0 = time.perf_counter()
     for _ in range(reps):
         ga._generation(target)
     total = (time.perf_counter() - t0) / reps
-    ga.fast_chart.solve_raw, ga.evaluator = chart.func, evaluator.func
+    field.fast.solve_raw, field.evaluator = chart.func, evaluator.func  # type: ignore[method-assign]
     c, e = chart.seconds / reps, evaluator.seconds / reps
     return {"chart": c, "evaluator": e, "rest": total - c - e, "total": total}
 
@@ -86,7 +88,7 @@ def main() -> None:
 
     gen_rows, generation_s = [], {}
     for P in pops:
-        ga = GeneticAlgorithm(chart, ev, GAConfig(population=P, seed=0))
+        ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(population=P, seed=0))
         target = scen.path.target(0.0)
         ga.solve(target, max_generations=60)
         t = time_call(
@@ -106,7 +108,7 @@ def main() -> None:
         ["population", "median ms", "p95 ms", "us / individual"],
         gen_rows,
     )
-    ga = GeneticAlgorithm(chart, ev, GAConfig(population=64, seed=0))
+    ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(population=64, seed=0))
     ga.solve(scen.path.target(0.0), max_generations=60)
     parts = generation_parts(ga, scen.path.target(0.0), 50 if args.quick else 500)
     split = ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in parts.items())
@@ -115,13 +117,15 @@ def main() -> None:
         f"chart {parts['chart'] / 64 * 1e6:.1f} us per individual\n"
     )
 
-    maps = {t: amsip_map(chart, ev, scen.path.target(t), step=step) for t in (*times, 3.0)}
+    maps = {
+        t: amsip_map(ChartField(chart, ev), scen.path.target(t), step=step) for t in (*times, 3.0)
+    }
     evals, rows = {}, []
     for t in times:
         goal = 0.99 * maps[t].optimum()[0]
         runs = []
         for s in seeds:
-            ga = GeneticAlgorithm(chart, ev, GAConfig(seed=s))
+            ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=s))
             ga.step(scen.path.target(t), 0)
             runs.append(evals_to(ga, scen.path.target(t), goal))
         done = [r for r in runs if r is not None]
@@ -146,7 +150,7 @@ def main() -> None:
 
     moved = []
     for s in seeds:
-        ga = GeneticAlgorithm(chart, ev, GAConfig(seed=s))
+        ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=s))
         ga.solve(scen.path.target(0.0))
         before = ga.evaluations
         ga.step(scen.path.target(3.0), 0)
@@ -168,7 +172,7 @@ def main() -> None:
             if cells.size
             else np.zeros((0, 2))
         )
-        ga = GeneticAlgorithm(chart, ev, GAConfig(seed=0))
+        ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=0))
         peaks = ga.solve(scen.path.target(t)).peaks
         Zp = np.array([p.z for p in peaks]).reshape(-1, 2)
         near = [

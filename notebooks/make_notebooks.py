@@ -40,16 +40,17 @@ QUICKSTART = [
     new_code_cell(
         "from IPython.display import Image, display\n"
         "from multipreview.distribution import amsip_map\n"
+        "from multipreview.field import ChartField\n"
         "from multipreview.viz.figures import map_figure\n\n"
-        "m = amsip_map(scen.chart(), ev, scen.path.target(9.0), step=np.radians(4 if QUICK else 1))\n"
+        "m = amsip_map(ChartField(scen.chart(), ev), scen.path.target(9.0), step=np.radians(4 if QUICK else 1))\n"
         'display(Image(filename=str(map_figure(m, "AMSIP at t = 9 s", "map_t9.png"))))\n'
         "m.optimum()"
     ),
     new_markdown_cell("## A short run of multi-preview control"),
     new_code_cell(
-        "from multipreview.preview import MultiPreview\n"
         "from multipreview.simulation import SimulationConfig, simulate\n\n"
-        "run = simulate(scen, MultiPreview(scen), SimulationConfig(duration=0.3 if QUICK else 3.0))\n"
+        'ctrl = scen.controller("MultiPreview")\n'
+        "run = simulate(scen, ctrl, SimulationConfig(duration=0.3 if QUICK else 3.0))\n"
         "run.summary()"
     ),
     new_markdown_cell(
@@ -73,14 +74,15 @@ REPRODUCE = [
     new_code_cell(QUICK),
     new_code_cell(
         "from IPython.display import Image, Markdown, display\n"
-        "from multipreview.preview import CONTROLLERS\n"
+        "from multipreview.compare import compare\n"
         "from multipreview.scenario import load_scenario\n"
-        "from multipreview.simulation import SimulationConfig, simulate, summary_table\n"
+        "from multipreview.simulation import SimulationConfig\n"
         "from multipreview.viz import figures\n\n"
         'scen = load_scenario("pa10-paper")\n'
         "config = SimulationConfig(duration=0.5 if QUICK else None)\n"
-        "runs = {name: simulate(scen, cls(scen), config) for name, cls in CONTROLLERS.items()}\n"
-        "display(Markdown(summary_table({n: r.summary() for n, r in runs.items()})))"
+        'result = compare(scen, "out/pa10-paper", config=config)\n'
+        "runs = result.runs\n"
+        "display(Markdown(result.table))"
     ),
     new_markdown_cell("## AMSIP of the actual arm, and the potential (Figs. 9, 11)"),
     new_code_cell(

@@ -8,6 +8,7 @@ from helpers import FD_STEP, FD_TOL, assert_close
 from multipreview import ChartError, FrameError, ShapeError
 from multipreview.chart import (
     HandTarget,
+    IKStatus,
     RedundancyChart,
     check_chart,
     solve_task,
@@ -66,7 +67,7 @@ def test_chart_warm_start_follows_the_path(paper_chart):
 
 def test_redundant_values_outside_limits(paper_chart):
     res = paper_chart.solve([0.0, np.radians(95)], PA10_PAPER.target(0.0))
-    assert not res.success and res.status == "joint_limit"
+    assert not res.success and res.status is IKStatus.JOINT_LIMIT
 
 
 def test_planar_chart(planar4):
@@ -89,7 +90,7 @@ def test_planar_chart(planar4):
 def test_unreachable_target_fails_cleanly(planar4):
     chart = RedundancyChart(planar4, "x y", ["J1", "J2"])
     res = chart.solve([0.0, 0.0], HandTarget([5.0, 0.0, 0.0]))
-    assert not res.success and res.status == "no_convergence"
+    assert not res.success and res.status is IKStatus.NO_CONVERGENCE
     assert np.isfinite(res.residual) and np.all(np.isfinite(res.q))
 
 

@@ -7,6 +7,7 @@ from multipreview.chart import HandTarget, task_residual
 from multipreview.cli import main
 from multipreview.distribution import COLLISION, FEASIBLE, IK_FAILED, JOINT_LIMIT_CELL, amsip_map
 from multipreview.evaluator import make_evaluator
+from multipreview.field import ChartField
 from multipreview.kinematics import Configuration
 from multipreview.scenario import load_scenario
 
@@ -16,7 +17,12 @@ def planar():
     scen = load_scenario("planar4")
     chart = scen.chart()
     ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
-    return scen, chart, ev, amsip_map(chart, ev, scen.path.target(8.0), step=np.radians(3.0))
+    return (
+        scen,
+        chart,
+        ev,
+        amsip_map(ChartField(chart, ev), scen.path.target(8.0), step=np.radians(3.0)),
+    )
 
 
 def test_map_cells_are_chart_solutions_with_their_S(planar):
@@ -46,7 +52,9 @@ def test_map_marks_causes(planar):
 
 def test_unreachable_target_map_is_all_ik_failed(planar):
     _, chart, ev, _ = planar
-    m = amsip_map(chart, ev, HandTarget([3.0, 0.0, 0.0]), step=np.radians(10.0), seeds=2)
+    m = amsip_map(
+        ChartField(chart, ev), HandTarget([3.0, 0.0, 0.0]), step=np.radians(10.0), seeds=2
+    )
     assert np.all(m.cause == IK_FAILED) and np.all(np.isinf(m.S))
     with pytest.raises(Exception, match="no feasible cell"):
         m.optimum()

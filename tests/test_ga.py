@@ -6,6 +6,7 @@ import pytest
 from multipreview.chart import HandTarget
 from multipreview.distribution import amsip_map
 from multipreview.evaluator import make_evaluator
+from multipreview.field import ChartField
 from multipreview.ga import (
     BlendCrossover,
     GAConfig,
@@ -51,7 +52,7 @@ def planar_setup():
 
 def test_ga_on_a_known_multimodal_function(planar_setup):
     _, chart, ev = planar_setup
-    ga = BumpsGA(chart, ev, GAConfig(population=64, niche_radius=0.6, seed=3))
+    ga = BumpsGA(ChartField(chart, ev), GAConfig(population=64, niche_radius=0.6, seed=3))
     res = ga.solve(HandTarget([0, 0, 0]), max_generations=150, patience=30)
     # brute-force grid of the same function
     g = np.linspace(-np.pi, np.pi, 601)
@@ -66,9 +67,9 @@ def test_ga_on_a_known_multimodal_function(planar_setup):
 def test_pa10_best_and_peaks_match_the_grid(pa10_setup):
     scen, chart, ev = pa10_setup
     target = scen.path.target(0.0)
-    m = amsip_map(chart, ev, target, step=np.radians(1.0))
+    m = amsip_map(ChartField(chart, ev), target, step=np.radians(1.0))
     grid_best, _ = m.optimum()
-    res = GeneticAlgorithm(chart, ev, GAConfig(seed=0)).solve(target)
+    res = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=0)).solve(target)
     assert res.feasible and res.best.S >= 0.99 * grid_best
     cells = m.local_maxima(min_S=0.5 * grid_best)
     maxima = np.stack([m.q1[cells[:, 0]], m.q2[cells[:, 1]]], axis=1)
@@ -87,12 +88,14 @@ def test_pa10_best_and_peaks_match_the_grid(pa10_setup):
 
 def test_step_follows_a_moving_target(pa10_setup):
     scen, chart, ev = pa10_setup
-    ga = GeneticAlgorithm(chart, ev, GAConfig(seed=1))
+    ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=1))
     ga.solve(scen.path.target(0.0))
     for t in np.arange(0.05, 3.001, 0.05):
         res = ga.step(scen.path.target(float(t)), generations=2)
         assert res.feasible
-    best_map = amsip_map(chart, ev, scen.path.target(3.0), step=np.radians(1.0)).optimum()[0]
+    best_map = amsip_map(
+        ChartField(chart, ev), scen.path.target(3.0), step=np.radians(1.0)
+    ).optimum()[0]
     assert res.best.S >= 0.97 * best_map
     hand = ev.robot  # the best individual's hand is on the moved target
     from multipreview.kinematics import Configuration
@@ -105,11 +108,11 @@ def test_same_seed_same_result(planar_setup):
     scen, chart, ev = planar_setup
     runs = []
     for _ in range(2):
-        ga = GeneticAlgorithm(chart, ev, GAConfig(seed=7))
+        ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=7))
         res = ga.solve(scen.path.target(4.0), max_generations=20)
         runs.append(np.array([p.z for p in res.peaks]))
     assert np.array_equal(runs[0], runs[1])
-    other = GeneticAlgorithm(chart, ev, GAConfig(seed=8)).solve(
+    other = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=8)).solve(
         scen.path.target(4.0), max_generations=20
     )
     assert not np.array_equal(runs[0], np.array([p.z for p in other.peaks]))
@@ -117,7 +120,7 @@ def test_same_seed_same_result(planar_setup):
 
 def test_no_feasible_configuration_is_a_clear_result(planar_setup):
     _, chart, ev = planar_setup
-    res = GeneticAlgorithm(chart, ev, GAConfig(seed=0)).solve(
+    res = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=0)).solve(
         HandTarget([5.0, 0.0, 0.0]), max_generations=5
     )
     assert not res.feasible and res.best is None and res.peaks == []
@@ -152,7 +155,7 @@ def test_config_validation():
 
 def test_cached_winners_equal_a_fresh_clearing(pa10_setup):
     scen, chart, ev = pa10_setup
-    ga = GeneticAlgorithm(chart, ev, GAConfig(seed=4))
+    ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(seed=4))
     ga.step(scen.path.target(0.0), 0)
     for t in (0.0, 0.5, 1.0):
         ga.step(scen.path.target(t), generations=3)

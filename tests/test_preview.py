@@ -10,7 +10,6 @@ from multipreview.cli import main
 from multipreview.kinematics import Configuration
 from multipreview.preview import (
     CONTROLLERS,
-    ControlState,
     GlobalReference,
     MultiPreview,
     NoPreview,
@@ -31,7 +30,7 @@ def planar():
 def short_runs(planar):
     """Each controller for 1.5 s on the planar scenario."""
     cfg = SimulationConfig(duration=1.5)
-    return {name: simulate(planar, cls(planar), cfg) for name, cls in CONTROLLERS.items()}
+    return {name: simulate(planar, planar.controller(name), cfg) for name in CONTROLLERS}
 
 
 def test_hand_error_below_1mm_for_each_controller(short_runs):
@@ -48,12 +47,12 @@ def test_joint_limits_hold(short_runs, planar):
 
 @pytest.mark.parametrize("cls", [NoPreview, SinglePreview, MultiPreview, GlobalReference])
 def test_null_space_term_never_moves_the_hand(planar, short_runs, cls):
-    ctrl = cls(planar)
+    ctrl = planar.controller(cls.name)
     run = short_runs[cls.name]
-    ctrl.reset(ControlState(0.0, Configuration(planar.robot, run.q[0])))
+    ctrl.reset(run.q[0], 0.0)
     for k in (0, 50, 100, 149):
         conf = Configuration(planar.robot, run.q[k])
-        out = ctrl.step(ControlState(float(run.t[k]), conf))
+        out = ctrl.step(run.q[k], float(run.t[k]))
         Jn = planar.task.select(conf.frame_jacobian(planar.robot.hand))
         assert np.linalg.norm(Jn @ out.dq_null) <= 1e-9
         assert np.allclose(out.dq, out.dq_task + out.dq_null)
@@ -61,7 +60,7 @@ def test_null_space_term_never_moves_the_hand(planar, short_runs, cls):
 
 def test_paper_pa10_multi_preview_short_run():
     scen = load_scenario("pa10-paper")
-    run = simulate(scen, MultiPreview(scen), SimulationConfig(duration=0.3))
+    run = simulate(scen, scen.controller("MultiPreview"), SimulationConfig(duration=0.3))
     assert run.hand_error.max() <= 1e-3
     assert run.imaginary.shape[1:] == (3, 7)
     assert np.all(run.S > 0)
@@ -69,13 +68,14 @@ def test_paper_pa10_multi_preview_short_run():
 
 
 def test_global_reference_bounds_the_online_controllers(planar):
-    glob = GlobalReference(planar)
-    glob.reset(ControlState(0.0, Configuration(planar.robot, planar.initial_configuration)))
+    glob = planar.controller("GlobalReference")
+    assert isinstance(glob, GlobalReference)
+    glob.reset(planar.initial_configuration, 0.0)
     plan = glob.plan
     assert plan is not None and np.all(plan.S > 0)
-    red = glob.chart.redundant_index
+    red = glob.field.redundant_index
     for cls in (NoPreview, SinglePreview):
-        run = simulate(planar, cls(planar))
+        run = simulate(planar, planar.controller(cls.name))
         total = 0.0
         for m, t in zip(plan.maps, plan.times, strict=True):
             z = run.q[int(np.argmin(np.abs(run.t - t))), red]
@@ -97,7 +97,7 @@ def test_unavoidable_collision_ends_in_a_safe_stop(tmp_path):
     path = tmp_path / "blocked-scenario.toml"
     path.write_text(text)
     scen = load_scenario(path)
-    run = simulate(scen, SinglePreview(scen))
+    run = simulate(scen, scen.controller("SinglePreview"))
     summary = run.summary()
     assert summary["safe_stops"] == 1 and summary["collisions"] == 0
     assert summary["safe_stop"]["t"] < scen.duration

@@ -14,7 +14,6 @@ from PIL import Image
 
 from multipreview.cli import main
 from multipreview.kinematics import Configuration
-from multipreview.preview import MultiPreview
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 from multipreview.viz.viewer import RunViewer, draw_avoidance_ellipsoids, screenshot, show_robot
@@ -27,7 +26,7 @@ def scenario():
 
 @pytest.fixture(scope="module")
 def run_file(scenario, tmp_path_factory):
-    run = simulate(scenario, MultiPreview(scenario), SimulationConfig(duration=0.3))
+    run = simulate(scenario, scenario.controller("MultiPreview"), SimulationConfig(duration=0.3))
     return run.save(tmp_path_factory.mktemp("run") / "MultiPreview.npz")
 
 

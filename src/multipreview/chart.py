@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -29,6 +30,27 @@ from multipreview.robot import Robot
 
 #: Norm of the task residual accepted as solved [m, rad] (issue: <= 1e-9).
 IK_TOLERANCE = 1e-10
+
+
+class IKStatus(IntEnum):
+    """Outcome of one chart solve, shared by :class:`RedundancyChart` and :class:`FastChart`.
+
+    ``CONVERGED``: residual within tolerance inside the limits; ``JOINT_LIMIT``: the
+    redundant values are outside the limits, or Newton stalled with a solved joint on
+    a limit; ``NO_CONVERGENCE``: out of reach, or a singular task Jacobian.
+    """
+
+    CONVERGED = 0
+    JOINT_LIMIT = 1
+    NO_CONVERGENCE = 2
+
+    @property
+    def label(self) -> str:
+        """Lower-case name (``"converged"``, ``"joint_limit"``, ``"no_convergence"``)."""
+        return self.name.lower()
+
+    def __str__(self) -> str:
+        return self.label
 
 
 @dataclass(frozen=True, init=False)
@@ -52,6 +74,18 @@ class HandTarget:
             raise ShapeError(f"target rotation is not a rotation matrix: {rot.tolist()}")
         object.__setattr__(self, "position", readonly(pos))
         object.__setattr__(self, "rotation", readonly(rot))
+
+
+class TargetBatch(NamedTuple):
+    """One hand target per row, as arrays (no per-row validation: the hot path).
+
+    Attributes:
+        positions: ``(N, 3)`` [m].
+        rotations: ``(N, 3, 3)`` rotation matrices.
+    """
+
+    positions: NDArray[np.float64]
+    rotations: NDArray[np.float64]
 
 
 def task_residual(conf: Configuration, task: TaskSpace, target: HandTarget) -> NDArray[np.float64]:
@@ -86,16 +120,14 @@ class IKResult(NamedTuple):
         success: residual <= tolerance within the joint limits.
         residual: norm of the task residual [m, rad].
         iterations: Newton iterations used.
-        status: ``"converged"``; ``"joint_limit"`` (the redundant values are outside
-            the limits, or Newton stalled with a solved joint on its limit); or
-            ``"no_convergence"`` (out of reach, or a singular task Jacobian).
+        status: the :class:`IKStatus`.
     """
 
     q: NDArray[np.float64]
     success: bool
     residual: float
     iterations: int
-    status: str
+    status: IKStatus
 
 
 class IKBatch(NamedTuple):
@@ -105,13 +137,13 @@ class IKBatch(NamedTuple):
         Q: ``(N, nq)`` configurations [rad].
         success: ``(N,)``.
         residual: ``(N,)`` [m, rad].
-        status: ``(N,)`` strings, as in :class:`IKResult`.
+        status: ``(N,)`` int8 :class:`IKStatus` values.
     """
 
     Q: NDArray[np.float64]
     success: NDArray[np.bool_]
     residual: NDArray[np.float64]
-    status: NDArray[np.str_]
+    status: NDArray[np.int8]
 
 
 def _newton(
@@ -132,7 +164,7 @@ def _newton(
     norm = float(np.linalg.norm(r))
     for it in range(max_iterations):
         if norm <= tolerance:
-            return IKResult(q, True, norm, it, "converged")
+            return IKResult(q, True, norm, it, IKStatus.CONVERGED)
         Jr = task_residual_jacobian(conf, task, target)[:, free]
         step = -pinv(Jr) @ r
         big = float(np.linalg.norm(step))
@@ -152,9 +184,10 @@ def _newton(
         else:
             break
     if norm <= tolerance:
-        return IKResult(q, True, norm, max_iterations, "converged")
+        return IKResult(q, True, norm, max_iterations, IKStatus.CONVERGED)
     stuck = np.any((q[free] <= lower) | (q[free] >= upper))
-    return IKResult(q, False, norm, max_iterations, "joint_limit" if stuck else "no_convergence")
+    status = IKStatus.JOINT_LIMIT if stuck else IKStatus.NO_CONVERGENCE
+    return IKResult(q, False, norm, max_iterations, status)
 
 
 class RedundancyChart:
@@ -234,7 +267,7 @@ class RedundancyChart:
         q[self.redundant_index] = zz
         lo, hi = self.robot.lower[self.redundant_index], self.robot.upper[self.redundant_index]
         if np.any(zz < lo) or np.any(zz > hi):
-            return IKResult(q, False, float("inf"), 0, "joint_limit")
+            return IKResult(q, False, float("inf"), 0, IKStatus.JOINT_LIMIT)
         best: IKResult | None = None
         for start in (q, self.home, *self._restarts):
             start = start.copy()
@@ -267,7 +300,7 @@ class RedundancyChart:
             np.stack([r.q for r in results]),
             np.array([r.success for r in results]),
             np.array([r.residual for r in results]),
-            np.array([r.status for r in results]),
+            np.array([r.status for r in results], dtype=np.int8),
         )
 
 
@@ -398,14 +431,14 @@ class FastChart:
     def solve_raw(
         self,
         Z: NDArray[np.float64],
-        target: HandTarget | Sequence[HandTarget],
+        target: HandTarget | TargetBatch | Sequence[HandTarget],
         Q0: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.float64]]:
         """Hot path: ``Z (N, k)``, warm starts ``Q0 (N, nq)`` -> ``Q, status codes, residual``.
 
-        ``target`` is one hand target for all rows, or one per row. The arrays must be
-        C-contiguous float64 of the right shapes (not checked). Status codes are those
-        of :mod:`multipreview.fastkin`.
+        ``target`` is one hand target for all rows, or one per row (a
+        :class:`TargetBatch` or a sequence). The arrays must be C-contiguous float64
+        of the right shapes (not checked). Status codes are :class:`IKStatus` values.
         """
         from multipreview import fastkin
 
@@ -414,6 +447,9 @@ class FastChart:
         if isinstance(target, HandTarget):
             P = np.ascontiguousarray(np.broadcast_to(target.position, (N, 3)))
             R = np.ascontiguousarray(np.broadcast_to(target.rotation, (N, 3, 3)))
+        elif isinstance(target, TargetBatch):
+            P = np.ascontiguousarray(target.positions, dtype=float)
+            R = np.ascontiguousarray(target.rotations, dtype=float)
         else:
             P = np.ascontiguousarray([t.position for t in target], dtype=float)
             R = np.ascontiguousarray([t.rotation for t in target], dtype=float)
@@ -432,8 +468,6 @@ class FastChart:
 
     def solve_batch(self, Z: ArrayLike, target: HandTarget, Q0: ArrayLike | None = None) -> IKBatch:
         """As :meth:`RedundancyChart.solve_batch` (without restarts), checked and labelled."""
-        from multipreview.fastkin import STATUS_NAMES
-
         ZZ = as_batch(Z, self.chart.k, "Z")
         if Q0 is None:
             starts = np.repeat(self.chart.home[None, :], ZZ.shape[0], axis=0)
@@ -442,4 +476,4 @@ class FastChart:
             if starts.shape[0] != ZZ.shape[0]:
                 raise ShapeError(f"Q0 has {starts.shape[0]} rows for {ZZ.shape[0]} rows of Z")
         Q, status, residual = self.solve_raw(ZZ, target, starts)
-        return IKBatch(Q, status == 0, residual, np.asarray(STATUS_NAMES)[status.astype(np.intp)])
+        return IKBatch(Q, status == IKStatus.CONVERGED, residual, status)

@@ -175,24 +175,22 @@ def _times(text: str) -> list[float]:
 
 def _cmd_map(args: argparse.Namespace) -> int:
     from multipreview.distribution import CAUSE_NAMES, amsip_map
-    from multipreview.evaluator import make_evaluator
     from multipreview.ga import GAConfig, GeneticAlgorithm
     from multipreview.scenario import load_scenario
     from multipreview.viz.figures import map_figure
 
     scen = load_scenario(args.scenario)
-    chart = scen.chart()
-    ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
+    field = scen.field()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for t in args.t:
         if not 0.0 <= t <= scen.duration:
             raise ShapeError(f"--t {t}: outside the path's [0, {scen.duration}] s")
         target = scen.path.target(t)
-        m = amsip_map(chart, ev, target, step=np.radians(args.step))
+        m = amsip_map(field, target, step=np.radians(args.step))
         peaks = []
         if not args.no_ga:
-            ga = GeneticAlgorithm(chart, ev, GAConfig(seed=args.seed))
+            ga = GeneticAlgorithm(field, GAConfig(seed=args.seed))
             peaks = [p.z for p in ga.solve(target).peaks]
         stem = out / f"map_t{t:g}"
         np.savez_compressed(
@@ -212,70 +210,33 @@ def _cmd_map(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from multipreview.distribution import amsip_map
-    from multipreview.preview import CONTROLLERS
+    from multipreview.compare import check_controllers, compare, comparison_maps
     from multipreview.scenario import load_scenario
-    from multipreview.simulation import SimulationConfig, simulate, summary_table
-    from multipreview.viz import figures
+    from multipreview.simulation import SimulationConfig
 
-    scen = load_scenario(args.scenario)
-    names = args.controllers or list(CONTROLLERS)
-    unknown = [n for n in names if n not in CONTROLLERS]
-    if unknown:
+    names = check_controllers(args.controllers)  # every argument checked before any work
+    if not args.no_maps and not (0 < args.map_step <= 30 and args.map_every > 0):
         raise MultipreviewError(
-            f"unknown controller(s) {unknown}; controllers are: {list(CONTROLLERS)}"
+            f"--map-step must be in (0, 30] deg and --map-every > 0 s, got {args.map_step}, "
+            f"{args.map_every}"
         )
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    config = SimulationConfig(period=args.period, duration=args.duration)
-    runs = {}
-    for name in names:
-        run = simulate(scen, CONTROLLERS[name](scen), config, progress=not args.quiet)
-        run.save(out / "runs" / f"{name}.npz")
-        runs[name] = run
-        s = run.summary()
-        stop = f", safe stop at {s['safe_stop']['t']:.2f} s" if s["safe_stop"] else ""
-        print(
-            f"{name}: mean S {s['mean_S']:.4f}, min S {s['min_S']:.4f}, collisions "
-            f"{s['collisions']}{stop}, step {s['step_time_median_s'] * 1e3:.2f} ms",
-            flush=True,
-        )
-    figures.potential_figure(runs, out / "potential.png", ["SinglePreview", "MultiPreview"])
-    figures.amsip_time_figure(runs, out / "amsip.png")
-    for name, run in runs.items():
-        figures.snapshots_figure(run, scen, out / f"snapshots_{name}.png")
+    if args.seed is not None and args.seed < 0:
+        raise MultipreviewError(f"--seed must be >= 0, got {args.seed}")
+    scen = load_scenario(args.scenario)
+    base = scen.simulation
+    config = SimulationConfig(
+        period=base.period if args.period is None else args.period,
+        duration=args.duration,
+        tracking_tolerance=base.tracking_tolerance,
+    )
+    result = compare(
+        scen, args.out, names, args.seed, config, progress=not args.quiet,
+        log=lambda line: print(line, flush=True),
+    )  # fmt: skip
     if not args.no_maps:
-        from multipreview.evaluator import make_evaluator
-
-        ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
-        chart = scen.chart()
-        red = chart.redundant_index
-        end = max(r.t[-1] for r in runs.values())
-        for t in np.arange(0.0, end + 1e-9, args.map_every):
-            m = amsip_map(chart, ev, scen.path.target(float(t)), step=np.radians(args.map_step))
-            marks = []
-            for name, marker in (("MultiPreview", "x"), ("SinglePreview", "o")):
-                if name in runs and runs[name].t[-1] >= t - 1e-9:
-                    k = int(np.argmin(np.abs(runs[name].t - t)))
-                    marks.append((runs[name].q[k, red], marker, name))
-            figures.map_figure(
-                m,
-                f"{scen.name}: AMSIP distribution at t = {t:g} s",
-                out / f"map_t{t:g}.png",
-                markers=marks,
-            )
-    controllers = {n: r.summary() for n, r in runs.items()}
-    doc = {
-        "scenario": scen.name,
-        "duration_s": config.duration or scen.duration,
-        "period_s": config.period,
-        "controllers": controllers,
-    }
-    (out / "summary.json").write_text(json.dumps(doc, indent=2))
-    table = summary_table(controllers)
-    (out / "summary.md").write_text(f"# {scen.name}\n\n{table}\n")
+        comparison_maps(scen, result.runs, args.out, args.map_step, args.map_every)
     print()
-    print(table)
+    print(result.table)
     return 0
 
 
@@ -365,7 +326,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--duration", type=float, default=None, help="simulated time [s] (default: the path)"
     )
-    p.add_argument("--period", type=float, default=0.01, help="control period [s] (default 0.01)")
+    p.add_argument(
+        "--period", type=float, default=None, help="control period [s] (default the scenario's)"
+    )
+    p.add_argument("--seed", type=int, default=None, help="GA seed (default the scenario's)")
     p.add_argument("--map-step", type=float, default=1.0, help="map grid step [deg] (default 1)")
     p.add_argument("--map-every", type=float, default=3.0, help="map interval [s] (default 3)")
     p.add_argument("--no-maps", action="store_true", help="skip the AMSIP maps")

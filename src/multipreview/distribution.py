@@ -15,23 +15,38 @@ are kept apart by cause.
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.chart import FastChart, HandTarget, RedundancyChart, solve_task
+from multipreview.chart import HandTarget, IKStatus, RedundancyChart, solve_task
 from multipreview.errors import MultipreviewError
-from multipreview.evaluator import Evaluator
-from multipreview.fastkin import CONVERGED, JOINT_LIMIT, NO_CONVERGENCE
+from multipreview.field import ChartField
+
+CONVERGED, JOINT_LIMIT, NO_CONVERGENCE = (
+    IKStatus.CONVERGED,
+    IKStatus.JOINT_LIMIT,
+    IKStatus.NO_CONVERGENCE,
+)
 
 #: Largest joint change [rad] from a neighbour's solution to a cell's within one flood;
 #: beyond it the solve jumped to another IK branch (near a singularity of the chart).
 MAX_JUMP = 0.5
 
-#: Cell causes.
-FEASIBLE, IK_FAILED, JOINT_LIMIT_CELL, COLLISION = 0, 1, 2, 3
-CAUSE_NAMES = ("feasible", "ik_failed", "joint_limit", "collision")
+
+class CellCause(IntEnum):
+    """Why a map cell is what it is (``AMSIPMap.cause``)."""
+
+    FEASIBLE = 0
+    IK_FAILED = 1
+    JOINT_LIMIT = 2
+    COLLISION = 3
+
+
+FEASIBLE, IK_FAILED, JOINT_LIMIT_CELL, COLLISION = tuple(CellCause)
+CAUSE_NAMES = tuple(c.name.lower() for c in CellCause)
 
 
 class AMSIPMap(NamedTuple):
@@ -100,8 +115,7 @@ def grid_axes(
 
 
 def amsip_map(
-    chart: RedundancyChart,
-    evaluator: Evaluator,
+    field: ChartField,
     target: HandTarget,
     step: float = np.radians(0.5),
     seeds: int = 8,
@@ -111,8 +125,7 @@ def amsip_map(
     """Compute the AMSIP distribution at ``target`` on a grid of ``step`` [rad].
 
     Args:
-        chart: the redundancy chart (two redundant joints).
-        evaluator: gives S (the fast backend is meant).
+        field: the chart field (a chart with two redundant joints, and the evaluator).
         target: the hand target.
         step: grid spacing [rad].
         seeds: full-IK solutions from random starts added to the chart's home as
@@ -121,10 +134,10 @@ def amsip_map(
         starts: flood from these configurations only (e.g. one, for the map of one
             branch); overrides the home and the random seeds.
     """
+    chart = field.chart
     q1, q2 = grid_axes(chart, step)
     A, B = q1.size, q2.size
     nq = chart.robot.nq
-    fast = FastChart(chart)
     Q = np.zeros((A, B, nq))
     status = np.full((A, B), -1, dtype=np.int8)
     # seeds: home and random full-IK solutions, snapped to their cells
@@ -144,20 +157,20 @@ def amsip_map(
     for q0 in starts:
         a = int(np.clip(np.rint((q0[zi[0]] - q1[0]) / step), 0, A - 1))
         b = int(np.clip(np.rint((q0[zi[1]] - q2[0]) / step), 0, B - 1))
-        cell = fast.solve_raw(np.array([[q1[a], q2[b]]]), target, q0[None, :])
-        if cell[1][0] != CONVERGED:
+        cell = field.configurations(np.array([[q1[a], q2[b]]]), target, q0[None, :])
+        if cell.status[0] != CONVERGED:
             continue
-        if any(st[a, b] == CONVERGED and np.allclose(Qf[a, b], cell[0][0], atol=1e-6)
+        if any(st[a, b] == CONVERGED and np.allclose(Qf[a, b], cell.Q[0], atol=1e-6)
                for Qf, st in floods):  # fmt: skip
             continue  # a branch already flooded
         Qf = np.zeros((A, B, nq))
         st = np.full((A, B), -1, dtype=np.int8)  # -1: not attempted
-        _flood(fast, target, q1, q2, Qf, st, a, b, cell[0][0])
+        _flood(field, target, q1, q2, Qf, st, a, b, cell.Q[0])
         floods.append((Qf, st))
         ok = st == CONVERGED
         Sf = np.full((A, B), -np.inf)
         if ok.any():
-            Sf[ok] = evaluator(Qf[ok])
+            Sf[ok] = field.evaluator(Qf[ok])
         better = Sf > S
         S[better], Q[better], status[better] = Sf[better], Qf[better], CONVERGED
         lim = (st == JOINT_LIMIT) & (status != CONVERGED)
@@ -172,7 +185,7 @@ def amsip_map(
 
 
 def _flood(
-    fast: FastChart,
+    field: ChartField,
     target: HandTarget,
     q1: NDArray[np.float64],
     q2: NDArray[np.float64],
@@ -188,7 +201,7 @@ def _flood(
     warm = q0[None, :]
     while frontier_a.size:
         Z = np.stack([q1[frontier_a], q2[frontier_b]], axis=1)
-        Qs, st, _ = fast.solve_raw(Z, target, np.ascontiguousarray(warm))
+        Qs, st, _ = field.configurations(Z, target, warm)
         # a solution far from its warm start jumped to another branch: not this flood's
         jumped = np.max(np.abs(Qs - warm), axis=1) > MAX_JUMP
         st = np.where((st == CONVERGED) & jumped, np.int8(NO_CONVERGENCE), st).astype(np.int8)

@@ -1,6 +1,8 @@
 """The paper's PA10 set-up (Sec. 6, Eq. 29) as a documented preset.
 
-Formulation Sec. 7 leaves the base placement and the tool to us:
+One source of truth: every number here is read from the shipped scenario file
+``scenarios/pa10-paper.toml`` (robot arguments, task, redundant joints, path,
+initial guess). Formulation Sec. 7 leaves the base placement and the tool to us:
 
 - tool pointing straight down (``-z``) onto the top face of the workpiece, task
   ``"x y z wy wz"`` (rotation about the world x axis free), redundancy on S1, S2;
@@ -12,14 +14,27 @@ Formulation Sec. 7 leaves the base placement and the tool to us:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from multipreview._toml import read_toml
 from multipreview.chart import HandTarget, RedundancyChart, solve_task
+from multipreview.errors import MultipreviewError
 from multipreview.kinematics import TaskSpace
-from multipreview.robot import Robot, load_robot
+from multipreview.path import parse_path
+from multipreview.robot import Robot, data_dir, load_robot
+
+
+def _paper_file() -> dict[str, Any]:
+    path = data_dir("scenarios") / "pa10-paper.toml"
+    return read_toml(path, {}, "scenario", MultipreviewError)[0]
+
+
+_PAPER = _paper_file()
+_PATH = parse_path(_PAPER["path"], "pa10-paper.toml: [path]")
 
 #: Hand orientation with the tool axis pointing down (-z world).
 TOOL_DOWN = np.diag([1.0, -1.0, -1.0])
@@ -40,11 +55,14 @@ class PaperPA10:
         duration: length of the path [s].
     """
 
-    base_xyz: tuple[float, float, float] = (-0.5, -0.05, 0.0)
-    tool_length: float = 0.2
-    task: str = "x y z wy wz"
-    redundant: tuple[str, str] = ("S1", "S2")
-    duration: float = 18.0
+    base_xyz: tuple[float, ...] = tuple(_PAPER["robot"]["args"]["base_xyz"])
+    tool_length: float = float(_PAPER["robot"]["args"]["tool_length"])
+    task: str = str(_PAPER["task"]["axes"])
+    redundant: tuple[str, ...] = tuple(_PAPER["task"]["redundant"])
+    duration: float = _PATH.duration
+    initial_guess: NDArray[np.float64] = field(
+        default_factory=lambda: np.radians(_PAPER["task"]["initial_guess_deg"])
+    )
 
     def robot(self) -> Robot:
         """The PA10 with this base and tool."""
@@ -53,12 +71,11 @@ class PaperPA10:
     def hand_position(self, t: ArrayLike) -> NDArray[np.float64]:
         """Eq. 29: ``x = -0.8``, ``y = -0.5 + 0.05 t``, ``z = 0.6`` [m]; ``(3,)`` or ``(T, 3)``."""
         tt = np.asarray(t, dtype=float)
-        pos = np.stack(np.broadcast_arrays(-0.8, -0.5 + 0.05 * tt, 0.6), axis=-1)
-        return np.asarray(pos, dtype=float)
+        return np.asarray(_PATH.position(0.0) + tt[..., None] * _PATH.velocity_at(0.0))
 
     def target(self, t: float) -> HandTarget:
         """The hand target at time t [s]: Eq. 29 with the tool pointing down."""
-        return HandTarget(self.hand_position(t), TOOL_DOWN)
+        return HandTarget(self.hand_position(t), _PATH.rotation_at(0.0))
 
     def reach_fraction(self, t: ArrayLike) -> NDArray[np.float64]:
         """Shoulder-to-wrist distance over :data:`PA10_REACH` with the tool upright."""
@@ -67,10 +84,9 @@ class PaperPA10:
         return np.asarray(np.linalg.norm(wrist - shoulder, axis=-1) / PA10_REACH)
 
     def chart(self, robot: Robot | None = None) -> RedundancyChart:
-        """The S1, S2 chart, warm-started from an elbow-up configuration on the t = 0 target."""
+        """The S1, S2 chart, warm-started from the scenario's q(0) (elbow up, t = 0 target)."""
         robot = robot or self.robot()
-        start = np.array([-2.6, 0.6, 0.0, 1.2, 0.0, 1.3, 0.0])
-        home = solve_task(robot, TaskSpace(self.task), self.target(0.0), start).q
+        home = solve_task(robot, TaskSpace(self.task), self.target(0.0), self.initial_guess).q
         return RedundancyChart(robot, self.task, self.redundant, home=home)
 
 

@@ -17,12 +17,21 @@ A scenario names everything a run needs, so that a user can write their own::
     rpy = [3.14159, 0.0, 0.0]            # hand orientation [rad]
     [scene]
     file = "pa10-paper"                  # shipped scene or a path relative to this file
+    [controller]                         # optional: Gains (K_p, K_v) ...
+    [controller.preview]                 # ... and per-controller tables: preview (PreviewConfig),
+    [controller.no_preview]              #     no_preview (NoPreviewConfig), global (GlobalConfig)
+    [ga]                                 # optional: GAConfig (population, seed, ...)
+    [simulation]                         # optional: SimulationConfig (period, tracking_tolerance)
 
-Errors name the file and the key (``pa10-paper.toml: [path].start: ...``).
+Every table's keys are checked: an unknown key or a bad value is an error naming
+the file and the key (``pa10-paper.toml: [path].start: ...``). Parsing loads the
+robot and the scene but solves no inverse kinematics; that happens when a
+controller or a simulation is built (:attr:`Scenario.initial_configuration`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -33,15 +42,24 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview._toml import read_toml
+from multipreview._toml import check_keys, read_toml, vector
 from multipreview.chart import RedundancyChart, solve_task
+from multipreview.config import ConfigError, from_table
 from multipreview.errors import MultipreviewError, choices
+from multipreview.evaluator import make_evaluator
+from multipreview.field import ChartField
+from multipreview.ga import GAConfig
 from multipreview.kinematics import TaskSpace
 from multipreview.path import HandPath, LinePath, PathError, parse_path
-
-__all__ = ["LinePath", "Scenario", "ScenarioError", "load_scenario", "parse_scenario"]
+from multipreview.preview import CONTROLLERS, OPTION_TABLES, Controller, ControllerSettings, Gains
 from multipreview.robot import Robot, data_dir, load_robot
 from multipreview.scene import Scene, builtin_scenes, load_scene
+from multipreview.simulation.config import SimulationConfig
+
+__all__ = ["LinePath", "Scenario", "ScenarioError", "load_scenario", "parse_scenario"]
+
+#: The ``[controller]`` table's own keys (the rest are per-controller tables).
+GAIN_KEYS = tuple(f.name for f in dataclasses.fields(Gains))
 
 
 class ScenarioError(MultipreviewError):
@@ -54,12 +72,24 @@ def _get(table: Mapping[str, Any], key: str, where: str) -> Any:
     return table[key]
 
 
-_SECTIONS = {"name", "description", "robot", "task", "path", "scene", "controller", "ga"}
+_SECTIONS = (
+    "name",
+    "description",
+    "robot",
+    "task",
+    "path",
+    "scene",
+    "controller",
+    "ga",
+    "simulation",
+)
+_ROBOT_KEYS = ("model", "args", "hand")
+_TASK_KEYS = ("axes", "redundant", "initial_guess_deg")
 
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """A robot, task, path and scene, with the controller settings of the file.
+    """A robot, task, path and scene, with the settings of the file; a factory of runs' parts.
 
     Attributes:
         name: scenario name.
@@ -71,8 +101,8 @@ class Scenario:
         initial_guess: ``(nq,)`` start of the IK that gives the initial configuration [rad].
         path: the hand path.
         scene_spec: the scene name or file.
-        controller: the ``[controller]`` table (read by the simulation).
-        ga: the ``[ga]`` table (read by the controllers).
+        settings: the ``[controller]``, ``[controller.*]`` and ``[ga]`` tables, validated.
+        simulation: the ``[simulation]`` table, validated.
         source: the file.
         description: what the scenario is for.
     """
@@ -86,8 +116,8 @@ class Scenario:
     initial_guess: NDArray[np.float64]
     path: HandPath
     scene_spec: str
-    controller: dict[str, Any] = field(default_factory=dict)
-    ga: dict[str, Any] = field(default_factory=dict)
+    settings: ControllerSettings = field(default_factory=ControllerSettings)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
     source: Path | None = None
     description: str = ""
 
@@ -114,13 +144,46 @@ class Scenario:
                 f"{self.source}: [task].initial_guess_deg does not lead to the t = 0 target "
                 f"(residual {res.residual:.2e}); give a guess closer to it"
             )
-        return res.q
+        q = res.q
+        q.flags.writeable = False
+        return q
 
     def chart(self) -> RedundancyChart:
         """The redundancy chart, warm-started from q(0)."""
         return RedundancyChart(
             self.robot, self.task, self.redundant, home=self.initial_configuration
         )
+
+    def field(self, backend: str = "fast") -> ChartField:
+        """The chart field with an evaluator of ``backend`` (built once per backend).
+
+        Everything built from one scenario shares it: one evaluator per run.
+        """
+        fields: dict[str, ChartField] = self.__dict__.setdefault("_fields", {})
+        if backend not in fields:
+            ev = make_evaluator(self.robot, self.task, self.scene, backend)
+            fields[backend] = ChartField(self.chart(), ev)
+        return fields[backend]
+
+    def controller(self, name: str, seed: int | None = None, backend: str = "fast") -> Controller:
+        """The named controller built from this scenario's parts and settings.
+
+        Args:
+            name: one of :data:`multipreview.preview.CONTROLLERS`.
+            seed: GA seed (default the ``[ga]`` table's).
+            backend: evaluator backend (``"fast"`` or ``"reference"``).
+
+        Raises:
+            ScenarioError: unknown controller name (the valid ones listed).
+        """
+        if name not in CONTROLLERS:
+            raise ScenarioError(
+                f"unknown controller {name!r}; controllers are: {choices(CONTROLLERS)}"
+            )
+        settings = self.settings
+        if seed is not None:
+            settings = dataclasses.replace(settings, ga=dataclasses.replace(settings.ga, seed=seed))
+        return CONTROLLERS[name].from_settings(self.path, self.field(backend), settings)
 
     @property
     def duration(self) -> float:
@@ -133,67 +196,108 @@ def builtin_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(data_dir("scenarios").glob("*.toml"))}
 
 
+def _settings(data: Mapping[str, Any], f: str) -> tuple[ControllerSettings, SimulationConfig]:
+    """The ``[controller]``, ``[controller.*]``, ``[ga]`` and ``[simulation]`` tables."""
+    ctrl = check_keys(
+        data.get("controller", {}),
+        [*GAIN_KEYS, *OPTION_TABLES],
+        f"{f}: [controller]",
+        ScenarioError,
+    )
+    try:
+        gains = from_table(
+            Gains, {k: v for k, v in ctrl.items() if k in GAIN_KEYS}, f"{f}: [controller]"
+        )
+        options: dict[str, Any] = {
+            key: from_table(cls, ctrl[key], f"{f}: [controller.{key}]")
+            for key, cls in OPTION_TABLES.items()
+            if key in ctrl
+        }
+        ga = from_table(GAConfig, data.get("ga", {}), f"{f}: [ga]")
+        sim = from_table(SimulationConfig, data.get("simulation", {}), f"{f}: [simulation]")
+    except ConfigError as exc:
+        raise ScenarioError(str(exc)) from exc
+    return ControllerSettings(gains, ga, options), sim
+
+
+def _text_list(value: Any, where: str) -> tuple[str, ...]:
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ScenarioError(f"{where}: expected a list of joint names, got {value!r}")
+    return tuple(value)
+
+
 def parse_scenario(data: Mapping[str, Any], source: Path) -> Scenario:
     """Build a scenario from parsed TOML (``source`` names the file in errors).
 
+    Loads the robot and the scene (so that every mistake is reported with this
+    file's name) and checks the redundant joints; solves no inverse kinematics.
+
     Raises:
-        ScenarioError: a missing or invalid key.
+        ScenarioError: a missing, unknown or invalid key.
     """
     f = str(source)
-    extra = sorted(set(data) - _SECTIONS)
-    if extra:
-        raise ScenarioError(
-            f"{f}: unknown key(s) {choices(extra)}; keys are: {choices(sorted(_SECTIONS))}"
-        )
-    robot = _get(data, "robot", f)
-    task = _get(data, "task", f)
-    path = _get(data, "path", f)
-    scene = _get(data, "scene", f)
-    for name, table in (("robot", robot), ("task", task), ("path", path), ("scene", scene)):
-        if not isinstance(table, Mapping):
-            raise ScenarioError(f"{f}: [{name}] must be a table")
-    args = dict(robot.get("args", {}))
+    check_keys(dict(data), _SECTIONS, f, ScenarioError)
+    robot = check_keys(_get(data, "robot", f), _ROBOT_KEYS, f"{f}: [robot]", ScenarioError)
+    task = check_keys(_get(data, "task", f), _TASK_KEYS, f"{f}: [task]", ScenarioError)
+    scene = check_keys(_get(data, "scene", f), ("file",), f"{f}: [scene]", ScenarioError)
+    args = robot.get("args", {})
+    if not isinstance(args, Mapping):
+        raise ScenarioError(f"{f}: [robot].args: expected a table of xacro arguments, got {args!r}")
     try:
         task_space = TaskSpace(_get(task, "axes", f"{f}: [task]"))
     except MultipreviewError as exc:
         raise ScenarioError(f"{f}: [task].axes: {exc}") from exc
-    redundant = tuple(_get(task, "redundant", f"{f}: [task]"))
+    redundant = _text_list(_get(task, "redundant", f"{f}: [task]"), f"{f}: [task].redundant")
     try:
-        line = parse_path(path, f"{f}: [path]")
+        line = parse_path(_get(data, "path", f), f"{f}: [path]")
     except PathError as exc:
         raise ScenarioError(str(exc)) from exc
-    guess = np.radians(np.asarray(_get(task, "initial_guess_deg", f"{f}: [task]"), dtype=float))
+    guess_raw = _get(task, "initial_guess_deg", f"{f}: [task]")
+    if not isinstance(guess_raw, list):
+        raise ScenarioError(
+            f"{f}: [task].initial_guess_deg: expected a list of angles [deg], got {guess_raw!r}"
+        )
+    guess = np.radians(
+        vector(guess_raw, len(guess_raw), f"{f}: [task].initial_guess_deg", ScenarioError)
+    )
     scene_file = str(_get(scene, "file", f"{f}: [scene]"))
     if scene_file not in builtin_scenes():
         scene_file = str((source.parent / scene_file).resolve())
+    settings, sim = _settings(data, f)
     scen = Scenario(
         name=str(data.get("name", source.stem)),
         robot_spec=str(_get(robot, "model", f"{f}: [robot]")),
-        robot_args=args,
+        robot_args=dict(args),
         hand=robot.get("hand"),
         task=task_space,
         redundant=redundant,
         initial_guess=guess,
         path=line,
         scene_spec=scene_file,
-        controller=dict(data.get("controller", {})),
-        ga=dict(data.get("ga", {})),
+        settings=settings,
+        simulation=sim,
         source=source,
         description=str(data.get("description", "")),
     )
-    try:  # load now, so that every mistake is reported with this file's name
+    _check_parts(scen, f)
+    return scen
+
+
+def _check_parts(scen: Scenario, f: str) -> None:
+    """Load the robot and the scene and build the chart (no IK), naming the file on errors."""
+    try:
         robot_model = scen.robot
         _ = scen.scene
-        if guess.shape != (robot_model.nq,):
+        if scen.initial_guess.shape != (robot_model.nq,):
             raise ScenarioError(
-                f"{f}: [task].initial_guess_deg: expected {robot_model.nq} values, got {guess.size}"
+                f"{f}: [task].initial_guess_deg: expected {robot_model.nq} values, "
+                f"got {scen.initial_guess.size}"
             )
-        scen.chart()
+        RedundancyChart(robot_model, scen.task, scen.redundant)
     except ScenarioError:
         raise
     except MultipreviewError as exc:
         raise ScenarioError(f"{f}: {exc}") from exc
-    return scen
 
 
 def load_scenario(spec: str | os.PathLike[str]) -> Scenario:

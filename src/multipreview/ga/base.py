@@ -18,10 +18,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.chart import FastChart, HandTarget, RedundancyChart
+from multipreview.chart import HandTarget
 from multipreview.errors import MultipreviewError
-from multipreview.evaluator import Evaluator
-from multipreview.fastkin import CONVERGED
+from multipreview.field import ChartField
 from multipreview.ga.operators import (
     BlendCrossover,
     Crossover,
@@ -116,7 +115,7 @@ class Population(NamedTuple):
         Z: ``(P, k)`` genes [rad].
         Q: ``(P, nq)`` each individual's last chart solution [rad] (warm start).
         S: ``(P,)`` fitness; -inf where infeasible.
-        status: ``(P,)`` chart status codes (:mod:`multipreview.fastkin`).
+        status: ``(P,)`` int8 :class:`~multipreview.chart.IKStatus` values.
     """
 
     Z: NDArray[np.float64]
@@ -130,42 +129,31 @@ class GeneticAlgorithm:
 
     def __init__(
         self,
-        chart: RedundancyChart,
-        evaluator: Evaluator,
+        field: ChartField,
         config: GAConfig | None = None,
         selection: Selection | None = None,
         crossover: Crossover | None = None,
         mutation: Mutation | None = None,
-        threads: int = 1,
     ) -> None:
         """Set up the GA (no population until the first call).
 
         Args:
-            chart: the redundancy chart (redundant joints, task, home).
-            evaluator: gives S; the fast backend is the one meant here.
+            field: the chart field (chart + evaluator); the GA solves it with its own
+                Newton cap (``config.ik_iterations``).
             config: parameters.
             selection: parent selection (default binary tournament).
             crossover: default BLX-0.3.
             mutation: default Gaussian, 3 % of the range.
-            threads: numba threads for the chart.
-
-        Raises:
-            MultipreviewError: chart and evaluator are for different robots.
         """
-        if chart.robot is not evaluator.robot:
-            raise MultipreviewError("chart and evaluator must share one Robot")
-        self.chart = chart
         self.config = config or GAConfig()
-        self.fast_chart = FastChart(
-            chart, threads=threads, max_iterations=self.config.ik_iterations
-        )
-        self.evaluator = evaluator
+        self.field = field.with_iterations(self.config.ik_iterations)
+        self.chart = field.chart
         self.selection = selection or TournamentSelection(2)
         self.crossover = crossover or BlendCrossover()
         self.mutation = mutation or GaussianMutation()
         self.rng = np.random.default_rng(self.config.seed)
-        self.lower = chart.robot.lower[chart.redundant_index].copy()
-        self.upper = chart.robot.upper[chart.redundant_index].copy()
+        self.lower = self.chart.robot.lower[self.chart.redundant_index].copy()
+        self.upper = self.chart.robot.upper[self.chart.redundant_index].copy()
         self.population: Population | None = None
         self._target: HandTarget | None = None
         self._winners: tuple[Population, NDArray[np.bool_]] | None = None
@@ -179,13 +167,9 @@ class GeneticAlgorithm:
     ) -> Population:
         """Chart solve from the warm starts ``Q0`` and S, for genes ``Z: (N, k)``."""
         Zc = np.ascontiguousarray(Z, dtype=float)
-        Q, status, _ = self.fast_chart.solve_raw(Zc, target, Q0)
-        S = np.full(Zc.shape[0], -np.inf)
-        ok = status == CONVERGED
-        if ok.any():
-            S[ok] = self.evaluator(Q[ok])
+        res = self.field.solve(Zc, target, Q0)
         self.evaluations += Zc.shape[0]
-        return Population(Zc, Q, S, status)
+        return Population(Zc, res.Q, res.S, res.status)
 
     def _random_genes(self, count: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Uniform genes and their warm starts.
@@ -286,11 +270,20 @@ class GeneticAlgorithm:
             self._generation(target)
         return self.result(target)
 
-    def solve(self, target: HandTarget, max_generations: int = 200, patience: int = 20) -> GAResult:
+    def solve(
+        self,
+        target: HandTarget,
+        max_generations: int = 200,
+        patience: int = 20,
+        fresh: bool = False,
+    ) -> GAResult:
         """Evolve at a fixed target until the best S stalls for ``patience`` generations.
 
-        The peaks returned are polished to local optima (:meth:`peaks`).
+        The peaks returned are polished to local optima (:meth:`peaks`). With
+        ``fresh`` the living population is dropped first (a new random one).
         """
+        if fresh:
+            self.population = None
         self.step(target, 0)
         assert self.population is not None
         best, stale = float(np.max(self.population.S)), 0
@@ -329,7 +322,7 @@ class GeneticAlgorithm:
         winners = np.flatnonzero(self._winner_mask())
         cands = [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in winners]
         if polish:
-            cands = [self._climb(p) for p in cands]
+            cands = [self._climb(p, self._target) for p in cands]
         cands.sort(key=lambda p: -p.S)
         accepted: list[Peak] = []
         for c in cands:
@@ -343,43 +336,44 @@ class GeneticAlgorithm:
             accepted.append(c)
         return accepted
 
-    def _solve_S(
-        self, Z: NDArray[np.float64], q0: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """:meth:`fitness` of genes ``Z`` from one warm start: configurations and S."""
-        assert self._target is not None
-        Q0 = np.ascontiguousarray(np.repeat(q0[None, :], Z.shape[0], axis=0))
-        pop = self.fitness(np.ascontiguousarray(Z), Q0, self._target)
-        return pop.Q, pop.S
-
     def _same_hill(self, better: Peak, worse: Peak) -> bool:
         """Hill-valley test between two peaks at the current target."""
         frac = np.array([0.25, 0.5, 0.75])[:, None]
-        _, S = self._solve_S(worse.z + frac * (better.z - worse.z), worse.q)
+        assert self._target is not None
+        _, S = self._solve_S(worse.z + frac * (better.z - worse.z), worse.q, self._target)
         return bool(np.all(S >= worse.S))  # an infeasible gap (-inf) is a valley
 
-    def climb(self, p: Peak, target: HandTarget | None = None, h: float | None = None) -> Peak:
-        """Pattern search from ``p``: steps of h along each gene, h halved down to 1e-3 rad.
+    def _solve_S(
+        self, Z: NDArray[np.float64], q0: NDArray[np.float64], target: HandTarget
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`fitness` of genes ``Z`` from one warm start: configurations and S."""
+        Q0 = np.ascontiguousarray(np.repeat(q0[None, :], Z.shape[0], axis=0))
+        pop = self.fitness(np.ascontiguousarray(Z), Q0, target)
+        return pop.Q, pop.S
+
+    def climb(self, p: Peak, target: HandTarget, h: float | None = None) -> Peak:
+        """Pattern search from ``p`` at ``target`` (its S is recomputed there).
 
         Args:
-            p: the start (its S is recomputed at the target).
-            target: where (default: the last target of :meth:`step`).
+            p: the start.
+            target: where (the living population's target is left as it is).
             h: first step [rad] (default a quarter of the niche radius).
         """
-        if target is not None:
-            self._target = target
-        Q, S = self._solve_S(p.z[None, :], p.q)
-        p = Peak(p.z, Q[0], float(S[0]))
-        return self._climb(p, h)
+        Q, S = self._solve_S(p.z[None, :], p.q, target)
+        return self._climb(Peak(p.z, Q[0], float(S[0])), target, h)
 
-    def _climb(self, p: Peak, h: float | None = None) -> Peak:
-        """Pattern search from ``p``: steps of h along each gene, h halved to 1e-3 rad."""
+    def _climb(self, p: Peak, target: HandTarget, h: float | None = None) -> Peak:
+        """Pattern search from ``p``: steps of h along each gene, h halved to 1e-3 rad.
+
+        Each trial is warm-started from the current configuration, so the climb stays
+        on its inverse-kinematics branch.
+        """
         h = self.config.niche_radius / 4 if h is None else h
         k = p.z.size
         dirs = np.vstack([np.eye(k), -np.eye(k)])
         while h >= 1e-3:
             Z = np.clip(p.z + h * dirs, self.lower, self.upper)
-            Q, S = self._solve_S(Z, p.q)
+            Q, S = self._solve_S(Z, p.q, target)
             i = int(np.argmax(S))
             if S[i] > p.S:
                 p = Peak(Z[i], Q[i], float(S[i]))

@@ -1,23 +1,48 @@
 """Preview control: no preview, single and multi preview, and a global reference."""
 
-from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
-from multipreview.preview.global_reference import GlobalPlan, GlobalReference, plan_global
-from multipreview.preview.multi_preview import MultiPreview, SinglePreview
-from multipreview.preview.no_preview import NoPreview
+from multipreview.preview.base import (
+    Controller,
+    ControllerSettings,
+    ControlOutput,
+    ControlState,
+    Gains,
+)
+from multipreview.preview.global_reference import (
+    GlobalConfig,
+    GlobalPlan,
+    GlobalReference,
+    plan_global,
+)
+from multipreview.preview.multi_preview import MultiPreview, PreviewConfig, SinglePreview
+from multipreview.preview.no_preview import NoPreview, NoPreviewConfig
 
-#: The four controllers of ``multipreview compare``, by name.
-CONTROLLERS = {c.name: c for c in (NoPreview, SinglePreview, MultiPreview, GlobalReference)}
+#: The controllers of ``multipreview compare``, by name.
+CONTROLLERS: dict[str, type[Controller]] = {
+    c.name: c for c in (NoPreview, SinglePreview, MultiPreview, GlobalReference)
+}
+
+#: The ``[controller.NAME]`` tables of a scenario file and the settings each holds.
+OPTION_TABLES: dict[str, type] = {
+    "no_preview": NoPreviewConfig,
+    "preview": PreviewConfig,
+    "global": GlobalConfig,
+}
 
 __all__ = [
     "CONTROLLERS",
+    "OPTION_TABLES",
     "ControlOutput",
     "ControlState",
     "Controller",
+    "ControllerSettings",
     "Gains",
+    "GlobalConfig",
     "GlobalPlan",
     "GlobalReference",
     "MultiPreview",
     "NoPreview",
+    "NoPreviewConfig",
+    "PreviewConfig",
     "SinglePreview",
     "plan_global",
 ]

@@ -17,20 +17,23 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.chart import task_residual
-from multipreview.errors import MultipreviewError
-from multipreview.kinematics import Configuration, pinv
-from multipreview.scenario import Scenario
+from multipreview.config import check_fields, require
+from multipreview.field import ChartField
+from multipreview.ga import GAConfig
+from multipreview.kinematics import Configuration, TaskSpace, pinv
+from multipreview.path import HandPath
+from multipreview.robot import Robot
 
 
 @dataclass(frozen=True)
 class Gains:
-    """Gains of the control law.
+    """Gains of the control law (the scenario's ``[controller]`` table).
 
     Attributes:
         K_p: hand servo gain [1/s].
@@ -41,8 +44,9 @@ class Gains:
     K_v: float = 2.0
 
     def __post_init__(self) -> None:
-        if not (self.K_p > 0 and self.K_v >= 0):
-            raise MultipreviewError(f"need K_p > 0 and K_v >= 0, got {self.K_p}, {self.K_v}")
+        check_fields(self)
+        require(self.K_p > 0, self, "K_p", "> 0 [1/s]", self.K_p)
+        require(self.K_v >= 0, self, "K_v", ">= 0 [1/s]", self.K_v)
 
 
 class ControlState(NamedTuple):
@@ -86,28 +90,55 @@ class ControlOutput:
 
 
 class Controller(ABC):
-    """A redundancy controller: chooses ``q_ref``; :meth:`step` applies Eq. 27."""
+    """A redundancy controller: chooses ``q_ref``; :meth:`step` applies Eq. 27.
+
+    Built from explicit parts: the hand path and the chart field (which holds the
+    robot, the task, the redundant joints and the evaluator). Drive it yourself::
+
+        ctrl.reset(q0, t0)
+        out = ctrl.step(q, t)        # each period; out.dq [rad/s]
+    """
 
     #: name used in summaries and figures
     name: str = "Controller"
 
-    def __init__(self, scenario: Scenario, gains: Gains | None = None) -> None:
-        """Set up for a scenario.
+    def __init__(self, path: HandPath, field: ChartField, gains: Gains | None = None) -> None:
+        """Set up.
 
         Args:
-            scenario: robot, task, path and scene.
+            path: the hand path ``r_d(t)``.
+            field: the chart field (robot, task, redundant joints, evaluator).
             gains: control gains (paper-like defaults).
         """
-        self.scenario = scenario
-        self.robot = scenario.robot
-        self.task = scenario.task
+        self.path = path
+        self.field = field
         self.gains = gains or Gains()
-        self.chart = scenario.chart()
         self.E = np.zeros(self.robot.nq)
-        self.E[self.chart.redundant_index] = 1.0
+        self.E[field.redundant_index] = 1.0
 
-    def reset(self, state: ControlState) -> None:  # noqa: B027 - optional hook
-        """Prepare for a run starting at ``state`` (GA populations, offline plans)."""
+    @classmethod
+    def from_settings(
+        cls, path: HandPath, field: ChartField, settings: ControllerSettings
+    ) -> Controller:
+        """Build from a scenario's settings (each controller takes the parts it needs)."""
+        return cls(path, field, settings.gains)
+
+    @property
+    def robot(self) -> Robot:
+        """The arm."""
+        return self.field.robot
+
+    @property
+    def task(self) -> TaskSpace:
+        """The hand's task rows."""
+        return self.field.task
+
+    def reset(self, q0: NDArray[np.float64], t0: float = 0.0) -> None:
+        """Prepare for a run from ``q0`` at ``t0`` [s] (GA populations, offline plans)."""
+        self.prepare(ControlState(float(t0), Configuration(self.robot, q0)))
+
+    def prepare(self, state: ControlState) -> None:  # noqa: B027 - optional hook
+        """What :meth:`reset` does at the start state (subclasses)."""
 
     @abstractmethod
     def reference(self, state: ControlState) -> ControlOutput:
@@ -115,15 +146,18 @@ class Controller(ABC):
 
     def hand_velocity(self, state: ControlState) -> NDArray[np.float64]:
         """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)``."""
-        path = self.scenario.path
-        target = path.target(state.t)
-        feed = np.concatenate([path.velocity_at(state.t), np.zeros(3)])
+        target = self.path.target(state.t)
+        feed = np.concatenate([self.path.velocity_at(state.t), np.zeros(3)])
         return np.asarray(
             feed[self.task.rows] - self.gains.K_p * task_residual(state.conf, self.task, target)
         )
 
-    def step(self, state: ControlState) -> ControlOutput:
-        """Joint velocities for this control period (Eq. 27-28)."""
+    def step(self, q: NDArray[np.float64], t: float) -> ControlOutput:
+        """Joint velocities at configuration ``q`` [rad] and time ``t`` [s] (Eq. 27-28)."""
+        return self.step_state(ControlState(float(t), Configuration(self.robot, q)))
+
+    def step_state(self, state: ControlState) -> ControlOutput:
+        """:meth:`step` on a state whose kinematics are already computed."""
         out = self.reference(state)
         Jn = self.task.select(state.conf.frame_jacobian(self.robot.hand))
         Jp = pinv(Jn)
@@ -132,3 +166,19 @@ class Controller(ABC):
         dq_null = P @ (self.gains.K_v * self.E * (out.q_ref - state.conf.q))
         out.dq_task, out.dq_null = dq_task, dq_null
         return out
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """Everything a scenario file says about its controllers (validated dataclasses).
+
+    Attributes:
+        gains: ``[controller]``.
+        ga: ``[ga]``.
+        options: ``[controller.NAME]`` tables, by controller name, each built into that
+            controller's config dataclass by the controller itself.
+    """
+
+    gains: Gains = field(default_factory=Gains)
+    ga: GAConfig = field(default_factory=GAConfig)
+    options: dict[str, Any] = field(default_factory=dict)

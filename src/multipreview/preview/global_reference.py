@@ -14,20 +14,46 @@ null-space motion can follow.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
-from multipreview.chart import FastChart, RedundancyChart
+from multipreview.config import check_fields, require
 from multipreview.distribution import AMSIPMap, amsip_map
 from multipreview.errors import MultipreviewError
-from multipreview.evaluator import Evaluator, make_evaluator
-from multipreview.fastkin import CONVERGED
+from multipreview.field import ChartField
 from multipreview.path import HandPath
-from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
-from multipreview.scenario import Scenario
+from multipreview.preview.base import (
+    Controller,
+    ControllerSettings,
+    ControlOutput,
+    ControlState,
+    Gains,
+)
+
+
+@dataclass(frozen=True)
+class GlobalConfig:
+    """Settings of :class:`GlobalReference` (the scenario's ``[controller.global]`` table).
+
+    Attributes:
+        stage: DP stage interval [s].
+        step_deg: grid step [deg].
+        lead: the plan is followed this far ahead of the current time [s].
+    """
+
+    stage: float = 1.0
+    step_deg: float = 2.0
+    lead: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        require(self.stage > 0, self, "stage", "> 0 [s]", self.stage)
+        require(0 < self.step_deg <= 30, self, "step_deg", "in (0, 30] [deg]", self.step_deg)
+        require(self.lead >= 0, self, "lead", ">= 0 [s]", self.lead)
 
 
 class GlobalPlan(NamedTuple):
@@ -62,26 +88,22 @@ def _box_max(V: NDArray[np.float64], wa: int, wb: int) -> NDArray[np.float64]:
 
 
 def branch_maps(
-    chart: RedundancyChart,
-    evaluator: Evaluator,
+    field: ChartField,
     path: HandPath,
     times: NDArray[np.float64],
     q0: NDArray[np.float64],
     step: float,
 ) -> list[AMSIPMap]:
     """Maps of one IK branch at each time, each flooded from the previous map's best cell."""
-    fast = FastChart(chart)
     maps: list[AMSIPMap] = []
     seeds = q0[None, :]
-    red = chart.redundant_index
+    red = field.redundant_index
     for t in times:
         target = path.target(float(t))
         # the first of the previous map's best cells whose configuration continues here
-        Q, status, _ = fast.solve_raw(np.ascontiguousarray(seeds[:, red]), target, seeds)
-        ok = np.flatnonzero(status == CONVERGED)
-        m = amsip_map(
-            chart, evaluator, target, step=step, starts=[Q[ok[0]] if ok.size else seeds[0]]
-        )
+        sol = field.configurations(seeds[:, red], target, seeds)
+        ok = np.flatnonzero(sol.converged)
+        m = amsip_map(field, target, step=step, starts=[sol.Q[ok[0]] if ok.size else seeds[0]])
         maps.append(m)
         if np.isfinite(m.S).any():
             flat = np.argsort(-m.S, axis=None)[:10]
@@ -92,8 +114,7 @@ def branch_maps(
 
 
 def plan_global(
-    chart: RedundancyChart,
-    evaluator: Evaluator,
+    field: ChartField,
     path: HandPath,
     q0: NDArray[np.float64],
     stage: float = 1.0,
@@ -103,8 +124,7 @@ def plan_global(
     """Dynamic programming over stage maps: the reachable grid sequence of largest sum of S.
 
     Args:
-        chart: the redundancy chart.
-        evaluator: gives S.
+        field: the chart field.
         path: the hand path (its whole length is planned).
         q0: the initial configuration; stage 0 is its cell.
         stage: stage interval [s].
@@ -115,7 +135,8 @@ def plan_global(
         MultipreviewError: no sequence of feasible cells exists.
     """
     times = np.arange(0.0, path.duration + 1e-9, stage)
-    maps = maps or branch_maps(chart, evaluator, path, times, q0, step)
+    maps = maps or branch_maps(field, path, times, q0, step)
+    chart = field.chart
     empty = [k for k, m in enumerate(maps) if not np.isfinite(m.S).any()]
     if empty:  # the branch ends: plan up to the last stage with a feasible cell
         times, maps = times[: empty[0]], maps[: empty[0]]
@@ -160,45 +181,49 @@ class GlobalReference(Controller):
 
     def __init__(
         self,
-        scenario: Scenario,
+        path: HandPath,
+        field: ChartField,
         gains: Gains | None = None,
-        stage: float = 1.0,
-        step_deg: float = 2.0,
-        lead: float = 0.5,
+        config: GlobalConfig | None = None,
     ) -> None:
-        """Args: stage: DP stage interval [s]; step_deg: grid step [deg]; lead: [s]."""
-        super().__init__(scenario, gains)
-        self.stage, self.grid_step, self.lead = stage, np.radians(step_deg), lead
-        self.evaluator = make_evaluator(self.robot, self.task, scenario.scene, "fast")
+        """Args: path, field, gains: see :class:`Controller`; config: stage, grid, lead."""
+        super().__init__(path, field, gains)
+        self.config = config or GlobalConfig()
         self.plan: GlobalPlan | None = None
 
-    def reset(self, state: ControlState) -> None:
+    @classmethod
+    def from_settings(
+        cls, path: HandPath, field: ChartField, settings: ControllerSettings
+    ) -> GlobalReference:
+        """Build with the ``[controller.global]`` settings."""
+        return cls(path, field, settings.gains, settings.options.get("global"))
+
+    def prepare(self, state: ControlState) -> None:
         """Plan the whole path from the current configuration."""
         self.plan = plan_global(
-            self.chart,
-            self.evaluator,
-            self.scenario.path,
+            self.field,
+            self.path,
             np.asarray(state.conf.q),
-            self.stage,
-            self.grid_step,
+            self.config.stage,
+            np.radians(self.config.step_deg),
         )
 
     def reference(self, state: ControlState) -> ControlOutput:
         """The plan's redundant values at ``t + lead``."""
         if self.plan is None:
-            self.reset(state)
+            self.prepare(state)
         assert self.plan is not None
         q = np.asarray(state.conf.q)
-        if state.t > self.plan.times[-1] + 1e-9 and state.t < self.scenario.duration:
+        if state.t > self.plan.times[-1] + 1e-9 and state.t < self.path.duration:
             return ControlOutput(
                 q.copy(),
                 stop=f"the global plan ends at t = {self.plan.times[-1]:.2f} s: no feasible cell "
                 "on the arm's branch after it",
             )  # fmt: skip
-        tt = min(state.t + self.lead, float(self.plan.times[-1]))
+        tt = min(state.t + self.config.lead, float(self.plan.times[-1]))
         z = np.array([np.interp(tt, self.plan.times, self.plan.Z[:, k]) for k in range(2)])
         q_ref = q.copy()
-        q_ref[self.chart.redundant_index] = z
+        q_ref[self.field.redundant_index] = z
         k = int(np.searchsorted(self.plan.times, tt))
         k = min(k, len(self.plan.times) - 1)
         return ControlOutput(q_ref, self.plan.Q[k : k + 1], np.array([k]), self.plan.S[k : k + 1])

@@ -2,18 +2,71 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
-from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.errors import MultipreviewError
-from multipreview.evaluator import make_evaluator
-from multipreview.fastkin import CONVERGED
+from multipreview.chart import IKStatus
+from multipreview.config import check_fields, require
+from multipreview.field import ChartField
 from multipreview.ga import GAConfig, GeneticAlgorithm, Peak
-from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
-from multipreview.scenario import Scenario
+from multipreview.path import HandPath
+from multipreview.preview.base import (
+    Controller,
+    ControllerSettings,
+    ControlOutput,
+    ControlState,
+    Gains,
+)
+
+
+@dataclass(frozen=True)
+class PreviewConfig:
+    """Settings of the preview controllers (the scenario's ``[controller.preview]`` table).
+
+    Attributes:
+        previews: p, the number of future times (paper: 3; SinglePreview: 1).
+        interval: T, the preview interval [s] (paper: 3 s).
+        weights: w_i of Eq. 27, summing to 1 (default 1/p).
+        generations: GA generations per control period ("1-step GA": 1).
+        candidates: peaks per future time entering the sequence selection.
+        reevaluate_every: re-evaluate the living populations every this many periods
+            (in between, children only; see :meth:`GeneticAlgorithm.step`).
+    """
+
+    previews: int = 3
+    interval: float = 3.0
+    weights: tuple[float, ...] | None = None
+    generations: int = 1
+    candidates: int = 6
+    reevaluate_every: int = 10
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        require(self.previews >= 1, self, "previews", ">= 1", self.previews)
+        require(self.interval > 0, self, "interval", "> 0 [s]", self.interval)
+        require(self.generations >= 0, self, "generations", ">= 0", self.generations)
+        require(self.candidates >= 1, self, "candidates", ">= 1", self.candidates)
+        require(self.reevaluate_every >= 1, self, "reevaluate_every", ">= 1", self.reevaluate_every)
+        if self.weights is not None:
+            w = np.asarray(self.weights, dtype=float)
+            ok = w.shape == (self.previews,) and np.all(w >= 0) and abs(w.sum() - 1.0) <= 1e-9
+            require(
+                bool(ok),
+                self,
+                "weights",
+                f"{self.previews} numbers >= 0 summing to 1",
+                self.weights,
+            )
+
+    def weight_vector(self) -> NDArray[np.float64]:
+        """``(p,)`` the weights (1/p each by default)."""
+        if self.weights is None:
+            return np.full(self.previews, 1.0 / self.previews)
+        return np.asarray(self.weights, dtype=float)
 
 
 class MultiPreview(Controller):
@@ -48,66 +101,53 @@ class MultiPreview(Controller):
 
     def __init__(
         self,
-        scenario: Scenario,
+        path: HandPath,
+        field: ChartField,
         gains: Gains | None = None,
-        previews: int = 3,
-        interval: float = 3.0,
-        weights: Sequence[float] | None = None,
+        config: PreviewConfig | None = None,
         ga: GAConfig | None = None,
-        generations: int = 1,
-        candidates: int = 6,
-        reevaluate_every: int = 10,
     ) -> None:
         """Set up the p GAs.
 
         Args:
-            scenario: robot, task, path and scene.
+            path: the hand path.
+            field: the chart field (shared evaluator).
             gains: control gains.
-            previews: p, the number of future times (paper: 3).
-            interval: T, the preview interval [s] (paper: 3 s).
-            weights: w_i, summing to 1 (default 1/p).
+            config: preview settings (p, T, weights, ...).
             ga: GA parameters (seed i is added for the i-th GA).
-            generations: GA generations per control period ("1-step GA": 1).
-            candidates: peaks per future time entering the sequence selection.
-            reevaluate_every: re-evaluate the living populations every this many
-                periods (in between, children only; see :meth:`GeneticAlgorithm.step`).
         """
-        super().__init__(scenario, gains)
-        if previews < 1 or interval <= 0 or generations < 0 or candidates < 1:
-            raise MultipreviewError(
-                f"need previews >= 1, interval > 0, generations >= 0, candidates >= 1; got "
-                f"{previews}, {interval}, {generations}, {candidates}"
-            )
-        w = np.full(previews, 1.0 / previews) if weights is None else np.asarray(weights, float)
-        if w.shape != (previews,) or np.any(w < 0) or abs(w.sum() - 1.0) > 1e-9:
-            raise MultipreviewError(f"weights must be {previews} values >= 0 summing to 1, got {w}")
-        self.previews, self.interval, self.weights = previews, float(interval), w
-        self.generations, self.candidates = generations, candidates
+        super().__init__(path, field, gains)
+        self.config = config or PreviewConfig()
         cfg = ga or GAConfig()
-        self.evaluator = make_evaluator(self.robot, self.task, scenario.scene, "fast")
+        self.previews, self.interval = self.config.previews, self.config.interval
+        self.weights = self.config.weight_vector()
         self.gas = [
-            GeneticAlgorithm(
-                self.chart, self.evaluator, GAConfig(**{**cfg.__dict__, "seed": cfg.seed + i})
-            )
-            for i in range(previews)
+            GeneticAlgorithm(field, dataclasses.replace(cfg, seed=cfg.seed + i))
+            for i in range(self.previews)
         ]
         self.reach = self.robot.velocity_limit * self.interval
-        self.reevaluate_every = max(1, int(reevaluate_every))
         self._steps = 0
-        self._fast = self.gas[0].fast_chart
-        self._local: list[Peak | None] = [None] * previews
+        #: the GAs' Newton cap, for the transition checks and the own-basin climbs
+        self._field = field.with_iterations(cfg.ik_iterations)
+        self._local: list[Peak | None] = [None] * self.previews
+
+    @classmethod
+    def from_settings(
+        cls, path: HandPath, field: ChartField, settings: ControllerSettings
+    ) -> MultiPreview:
+        """Build with the ``[controller.preview]`` and ``[ga]`` settings."""
+        return cls(path, field, settings.gains, settings.options.get("preview"), settings.ga)
 
     def future_times(self, t: float) -> NDArray[np.float64]:
         """``t_i* = t + i T``, i = 1..p."""
         return np.asarray(t + self.interval * np.arange(1, self.previews + 1), dtype=float)
 
-    def reset(self, state: ControlState) -> None:
-        """Converge each GA at its first future time."""
+    def prepare(self, state: ControlState) -> None:
+        """Converge each GA at its first future time, from a new population."""
         self._steps = 0
         self._local = [None] * self.previews
         for ga, tf in zip(self.gas, self.future_times(state.t), strict=True):
-            ga.population = None
-            ga.solve(self.scenario.path.target(float(tf)))
+            ga.solve(self.path.target(float(tf)), fresh=True)
 
     def transition_safe(
         self, q_from: NDArray[np.float64], t_from: float, q_to: NDArray[np.float64], t_to: float
@@ -115,12 +155,12 @@ class MultiPreview(Controller):
         """Speed-reachable on every joint, and S > 0 at 3 points of the straight move."""
         if np.any(np.abs(q_to - q_from) > self.reach * (t_to - t_from) / self.interval + 1e-12):
             return False
-        red = self.chart.redundant_index
+        red = self.field.redundant_index
         f = np.array([0.25, 0.5, 0.75])[:, None]
         Q0 = np.ascontiguousarray(q_from + f * (q_to - q_from))
-        targets = [self.scenario.path.target(t_from + x * (t_to - t_from)) for x in f[:, 0]]
-        Q, status, _ = self._fast.solve_raw(np.ascontiguousarray(Q0[:, red]), targets, Q0)
-        return bool(np.all(status == CONVERGED) and np.all(self.evaluator(Q) > 0))
+        targets = [self.path.target(t_from + x * (t_to - t_from)) for x in f[:, 0]]
+        res = self._field.solve(Q0[:, red], targets, Q0)
+        return bool(np.all(res.status == IKStatus.CONVERGED) and np.all(res.S > 0))
 
     def select(
         self, t: float, q: NDArray[np.float64], stages: list[list[Peak]]
@@ -164,13 +204,13 @@ class MultiPreview(Controller):
         """Step the GAs, select the sequence, and form ``q_ref`` (Eq. 27-28)."""
         q = np.asarray(state.conf.q)
         stages = []
-        fresh = self._steps % self.reevaluate_every == 0
+        fresh = self._steps % self.config.reevaluate_every == 0
         self._steps += 1
-        red = self.chart.redundant_index
+        red = self.field.redundant_index
         prev_own = Peak(q[red].copy(), q.copy(), -np.inf)  # the arm itself
         for i, (ga, tf) in enumerate(zip(self.gas, self.future_times(state.t), strict=True)):
-            target = self.scenario.path.target(float(tf))
-            res = ga.step(target, self.generations, reevaluate=fresh)
+            target = self.path.target(float(tf))
+            res = ga.step(target, self.config.generations, reevaluate=fresh)
             # the arm's own basin at t_i*: climbed from the last one if it is still the
             # continuation of the previous stage's (same branch, within reach), else anew
             last = self._local[i]
@@ -182,7 +222,7 @@ class MultiPreview(Controller):
             if np.isfinite(local.S):
                 prev_own = local
             own = [local] if local.S > 0 else []
-            stages.append(own + [p for p in res.peaks if p.S > 0][: self.candidates])
+            stages.append(own + [p for p in res.peaks if p.S > 0][: self.config.candidates])
         seq, _ = self.select(state.t, q, stages)
         imaginary = np.array([s[0].q if s else np.full_like(q, np.nan) for s in stages])
         if not seq:
@@ -207,18 +247,18 @@ class MultiPreview(Controller):
 
 
 class SinglePreview(MultiPreview):
-    """One imaginary manipulator at t + 3 s (the authors' earlier method [5])."""
+    """One imaginary manipulator at t + T (the authors' earlier method [5])."""
 
     name = "SinglePreview"
 
     def __init__(
         self,
-        scenario: Scenario,
+        path: HandPath,
+        field: ChartField,
         gains: Gains | None = None,
-        interval: float = 3.0,
+        config: PreviewConfig | None = None,
         ga: GAConfig | None = None,
-        generations: int = 1,
-        candidates: int = 6,
     ) -> None:
-        """As :class:`MultiPreview` with p = 1."""
-        super().__init__(scenario, gains, 1, interval, None, ga, generations, candidates)
+        """As :class:`MultiPreview` with p = 1 (``config.previews`` and weights ignored)."""
+        cfg = dataclasses.replace(config or PreviewConfig(), previews=1, weights=None)
+        super().__init__(path, field, gains, cfg, ga)

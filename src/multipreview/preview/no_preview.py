@@ -2,13 +2,38 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from multipreview.chart import FastChart
-from multipreview.evaluator import make_evaluator
-from multipreview.fastkin import CONVERGED
-from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
-from multipreview.scenario import Scenario
+from multipreview.config import check_fields, require
+from multipreview.field import ChartField
+from multipreview.path import HandPath
+from multipreview.preview.base import (
+    Controller,
+    ControllerSettings,
+    ControlOutput,
+    ControlState,
+    Gains,
+)
+
+
+@dataclass(frozen=True)
+class NoPreviewConfig:
+    """Settings of :class:`NoPreview` (the scenario's ``[controller.no_preview]`` table).
+
+    Attributes:
+        gain: ``q_ref - q`` per unit of S gradient [rad^2].
+        h: central-difference step [rad].
+    """
+
+    gain: float = 0.5
+    h: float = 1e-3
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        require(self.gain >= 0, self, "gain", ">= 0", self.gain)
+        require(0 < self.h < 0.1, self, "h", "in (0, 0.1) [rad]", self.h)
 
 
 class NoPreview(Controller):
@@ -22,29 +47,33 @@ class NoPreview(Controller):
     name = "NoPreview"
 
     def __init__(
-        self, scenario: Scenario, gains: Gains | None = None, gain: float = 0.5, h: float = 1e-3
+        self,
+        path: HandPath,
+        field: ChartField,
+        gains: Gains | None = None,
+        config: NoPreviewConfig | None = None,
     ) -> None:
-        """Args: gain: [rad^2] per unit of S gradient; h: difference step [rad]."""
-        super().__init__(scenario, gains)
-        self.gain, self.h = gain, h
-        self.fast = FastChart(self.chart)
-        self.evaluator = make_evaluator(self.robot, self.task, scenario.scene, "fast")
+        """Args: path, field, gains: see :class:`Controller`; config: the gradient step."""
+        super().__init__(path, field, gains)
+        self.config = config or NoPreviewConfig()
+
+    @classmethod
+    def from_settings(
+        cls, path: HandPath, field: ChartField, settings: ControllerSettings
+    ) -> NoPreview:
+        """Build with the ``[controller.no_preview]`` settings."""
+        return cls(path, field, settings.gains, settings.options.get("no_preview"))
 
     def reference(self, state: ControlState) -> ControlOutput:
         """``q_ref = q + gain * grad_z S`` (zero where a difference point is infeasible)."""
         q = np.asarray(state.conf.q)
-        z = q[self.chart.redundant_index]
-        k = z.size
-        Z = np.concatenate([z + self.h * np.eye(k), z - self.h * np.eye(k)])
-        Q, status, _ = self.fast.solve_raw(
-            Z, self.scenario.path.target(state.t), np.repeat(q[None], 2 * k, 0)
-        )
-        S = np.full(2 * k, -np.inf)
-        ok = status == CONVERGED
-        if ok.any():
-            S[ok] = self.evaluator(Q[ok])
-        grad = (S[:k] - S[k:]) / (2 * self.h)
+        red = self.field.redundant_index
+        z = q[red]
+        k, h = z.size, self.config.h
+        Z = np.concatenate([z + h * np.eye(k), z - h * np.eye(k)])
+        S = self.field.solve_from(Z, self.path.target(state.t), q).S
+        grad = (S[:k] - S[k:]) / (2 * h)
         grad[~np.isfinite(grad)] = 0.0
         q_ref = q.copy()
-        q_ref[self.chart.redundant_index] += self.gain * grad
+        q_ref[red] += self.config.gain * grad
         return ControlOutput(q_ref)

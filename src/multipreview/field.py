@@ -1,0 +1,148 @@
+"""The chart field: S over the redundant joints, for a hand target (formulation Sec. 3-4).
+
+Redundant-joint values ``z`` fix the self-motion; the compiled redundancy chart
+solves the other joints for the hand target, and the evaluator gives S where the
+chart converged. "Solve the chart, then evaluate where it converged" lives here
+once: the GA, the maps, the controllers, transition checks, climbs and the global
+reference all go through :class:`ChartField`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multipreview.chart import FastChart, HandTarget, IKStatus, RedundancyChart, TargetBatch
+from multipreview.errors import MultipreviewError
+from multipreview.evaluator import Evaluator
+from multipreview.kinematics import TaskSpace
+from multipreview.robot import Robot
+
+#: What a field solve accepts as hand targets: one for all rows, or one per row.
+Targets = HandTarget | TargetBatch | Sequence[HandTarget]
+
+
+class ChartSolution(NamedTuple):
+    """The chart's configurations for a batch (no S).
+
+    Attributes:
+        Q: ``(N, nq)`` configurations [rad] (meaningful where converged).
+        status: ``(N,)`` int8 :class:`~multipreview.chart.IKStatus` values.
+        residual: ``(N,)`` task residual norms [m, rad].
+    """
+
+    Q: NDArray[np.float64]
+    status: NDArray[np.int8]
+    residual: NDArray[np.float64]
+
+    @property
+    def converged(self) -> NDArray[np.bool_]:
+        """``(N,)`` rows whose chart solve converged."""
+        return np.asarray(self.status == IKStatus.CONVERGED)
+
+
+class FieldResult(NamedTuple):
+    """The field at a batch of redundant values.
+
+    Attributes:
+        Q: ``(N, nq)`` configurations [rad].
+        S: ``(N,)`` AMSIP; ``-inf`` where the chart did not converge or a limit bars.
+        status: ``(N,)`` int8 :class:`~multipreview.chart.IKStatus` values.
+        residual: ``(N,)`` task residual norms [m, rad].
+    """
+
+    Q: NDArray[np.float64]
+    S: NDArray[np.float64]
+    status: NDArray[np.int8]
+    residual: NDArray[np.float64]
+
+
+class ChartField:
+    """S as a function of the redundant joints, through the compiled chart and an evaluator.
+
+    Attributes:
+        chart: the redundancy chart (redundant joints, task, home).
+        evaluator: gives S (shared by everything in a run).
+        fast: the compiled chart (its Newton iteration cap).
+        evaluations: rows solved and evaluated so far (a work counter).
+    """
+
+    def __init__(
+        self,
+        chart: RedundancyChart,
+        evaluator: Evaluator,
+        ik_iterations: int | None = None,
+        threads: int = 1,
+    ) -> None:
+        """Set up the field.
+
+        Args:
+            chart: the redundancy chart.
+            evaluator: the evaluator (its robot must be the chart's).
+            ik_iterations: Newton iterations per solve (default the chart's).
+            threads: numba threads for the chart.
+
+        Raises:
+            MultipreviewError: chart and evaluator are for different robots or tasks.
+        """
+        if chart.robot is not evaluator.robot:
+            raise MultipreviewError("chart and evaluator must share one Robot")
+        if not np.array_equal(chart.task.rows, evaluator.task.rows):
+            raise MultipreviewError(
+                f"chart task {str(chart.task)!r} differs from the evaluator's "
+                f"{str(evaluator.task)!r}"
+            )
+        self.chart = chart
+        self.evaluator = evaluator
+        self.fast = FastChart(chart, threads=threads, max_iterations=ik_iterations)
+        self.evaluations = 0
+
+    @property
+    def robot(self) -> Robot:
+        """The arm."""
+        return self.chart.robot
+
+    @property
+    def task(self) -> TaskSpace:
+        """The hand's task rows."""
+        return self.chart.task
+
+    @property
+    def redundant_index(self) -> NDArray[np.intp]:
+        """``(k,)`` indices of the redundant joints in q."""
+        return self.chart.redundant_index
+
+    def with_iterations(self, ik_iterations: int) -> ChartField:
+        """The same field (same evaluator) with another Newton cap."""
+        return ChartField(self.chart, self.evaluator, ik_iterations, self.fast.threads)
+
+    def configurations(
+        self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
+    ) -> ChartSolution:
+        """Chart solves for redundant values ``Z: (N, k)`` from warm starts ``Q0: (N, nq)``."""
+        Q, status, residual = self.fast.solve_raw(
+            np.ascontiguousarray(Z, dtype=float), target, np.ascontiguousarray(Q0, dtype=float)
+        )
+        return ChartSolution(Q, status, residual)
+
+    def solve(
+        self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
+    ) -> FieldResult:
+        """Configurations and S for ``Z: (N, k)``; S = -inf where the chart failed."""
+        sol = self.configurations(Z, target, Q0)
+        S = np.full(sol.Q.shape[0], -np.inf)
+        ok = sol.converged
+        if ok.any():
+            S[ok] = self.evaluator(sol.Q[ok])
+        self.evaluations += sol.Q.shape[0]
+        return FieldResult(sol.Q, S, sol.status, sol.residual)
+
+    def solve_from(
+        self, Z: NDArray[np.float64], target: Targets, q0: NDArray[np.float64]
+    ) -> FieldResult:
+        """:meth:`solve` with every row warm-started from one configuration ``q0: (nq,)``."""
+        Z = np.atleast_2d(Z)
+        return self.solve(Z, target, np.repeat(np.asarray(q0, float)[None, :], Z.shape[0], axis=0))
