@@ -306,7 +306,7 @@ class RedundancyChart:
 
 def solve_task(
     robot: Robot,
-    task: TaskSpace,
+    task: TaskSpace | str,
     target: HandTarget,
     q0: ArrayLike,
     max_iterations: int = 100,
@@ -314,7 +314,7 @@ def solve_task(
     """Inverse kinematics with every joint free (minimum-norm Newton steps)."""
     return _newton(
         robot,
-        task,
+        task if isinstance(task, TaskSpace) else TaskSpace(task),
         target,
         robot.check_q(q0),
         np.arange(robot.nq),

@@ -1,0 +1,104 @@
+"""Scenario tables mean what they say: unknown keys and bad values are errors; --seed works."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from multipreview.cli import main
+from multipreview.preview import MultiPreview, NoPreview
+from multipreview.scenario import ScenarioError, load_scenario
+from multipreview.simulation import SimulationConfig, simulate
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+BASE = (SCENARIOS / "planar4.toml").read_text()
+
+
+def _load(tmp_path: Path, extra: str = "", edit=lambda s: s):
+    path = tmp_path / "s.toml"
+    path.write_text(edit(BASE) + "\n" + extra)
+    return load_scenario(path), path
+
+
+@pytest.mark.parametrize(
+    ("extra", "edit", "match"),
+    [
+        ("", lambda s: s.replace('model = "planar4"', 'model = "planar4"\nmodle = 1'), r"\[robot\]: unknown key\(s\) 'modle'"),
+        ("", lambda s: s.replace('model = "planar4"', 'model = "planar4"\nargs = "l1=0.4"'), r"\[robot\]\.args: expected a table"),
+        ("", lambda s: s.replace('axes = "x y"', 'axes = "x y"\naxis = "x"'), r"\[task\]: unknown key\(s\) 'axis'"),
+        ("", lambda s: s.replace('redundant = ["J1", "J2"]', 'redundant = "J1"'), r"\[task\]\.redundant: expected a list of joint names"),
+        ("", lambda s: s.replace("duration = 16.0", "duration = 16.0\nspeed = 2"), r"\[path\]: unknown key\(s\) 'speed'"),
+        ("", lambda s: s.replace("duration = 16.0", 'duration = "long"'), r"\[path\]\.duration: expected a finite number"),
+        ("", lambda s: s.replace("duration = 16.0", "duration = inf"), r"\[path\]\.duration: expected a finite number"),
+        ("", lambda s: s.replace('file = "planar4"', 'file = "planar4"\nfiles = 2'), r"\[scene\]: unknown key\(s\) 'files'"),
+        ("[controller]\nK_v = -1.0\n", lambda s: s, r"\[controller\]: Gains\.K_v: must be >= 0"),
+        ("[controller]\nKv = 2.0\n", lambda s: s, r"\[controller\]: unknown key\(s\) 'Kv'.*'K_v'"),
+        ("[controller.preview]\nprevews = 2\n", lambda s: s, r"\[controller\.preview\]: unknown key\(s\) 'prevews'"),
+        ("[controller.preview]\nprevious = 2\n", lambda s: s, r"valid keys are: .*'previews'"),
+        ("[controller.preview]\npreviews = 2.5\n", lambda s: s, r"PreviewConfig\.previews: expected an integer"),
+        ("[controller.no_preview]\ngain = nan\n", lambda s: s, r"NoPreviewConfig\.gain: expected a finite number"),
+        ("[controller.global]\nstep_deg = 0.0\n", lambda s: s, r"GlobalConfig\.step_deg: must be in"),
+        ("[ga]\npopulation = -3\n", lambda s: s, r"\[ga\]: population must be >= 4"),
+        ("[ga]\npopulaton = 64\n", lambda s: s, r"\[ga\]: unknown key\(s\) 'populaton'"),
+        ("[simulation]\nperiod = 100.0\n", lambda s: s, r"\[simulation\]: SimulationConfig\.period: must be in"),
+        ("[simulation]\nperiods = 0.01\n", lambda s: s, r"\[simulation\]: unknown key\(s\) 'periods'"),
+    ],
+)  # fmt: skip
+def test_unknown_keys_and_bad_values_name_file_and_key(tmp_path, extra, edit, match):
+    with pytest.raises(ScenarioError, match=match) as info:
+        _load(tmp_path, extra, edit)
+    assert str(tmp_path / "s.toml") in str(info.value)
+
+
+def test_tables_flow_into_the_controllers(tmp_path):
+    extra = (
+        "[controller]\nK_v = 5.0\n[controller.preview]\ncandidates = 3\ninterval = 2.0\n"
+        "[controller.no_preview]\ngain = 0.25\n[ga]\npopulation = 32\nseed = 9\n"
+        "[simulation]\nperiod = 0.02\n"
+    )
+    scen, _ = _load(tmp_path, extra)
+    multi = scen.controller("MultiPreview")
+    assert isinstance(multi, MultiPreview)
+    assert multi.gains.K_v == 5.0 and multi.config.candidates == 3 and multi.interval == 2.0
+    assert [ga.config.seed for ga in multi.gas] == [9, 10, 11]
+    assert all(ga.config.population == 32 for ga in multi.gas)
+    no = scen.controller("NoPreview")
+    assert isinstance(no, NoPreview) and no.config.gain == 0.25
+    assert scen.simulation.period == 0.02
+    assert [ga.config.seed for ga in scen.controller("MultiPreview", seed=4).gas] == [4, 5, 6]
+
+
+def test_parsing_does_no_inverse_kinematics(tmp_path):
+    scen, _ = _load(tmp_path)
+    assert "initial_configuration" not in scen.__dict__  # a cached_property not yet computed
+    scen.controller("NoPreview")
+    assert "initial_configuration" in scen.__dict__
+
+
+def test_seed_changes_single_preview_and_repeats_bit_for_bit(tmp_path):
+    def run(seed: int, out: str):
+        argv = ["compare", "planar4", "--out", str(tmp_path / out), "--duration", "0.5",
+                "--controllers", "SinglePreview", "--no-maps", "--quiet", "--seed", str(seed)]  # fmt: skip
+        assert main(argv) == 0
+        doc = json.loads((tmp_path / out / "summary.json").read_text())
+        assert doc["seed"] == seed
+        return np.load(tmp_path / out / "runs" / "SinglePreview.npz")
+
+    a, b, c = run(1, "a"), run(1, "b"), run(2, "c")
+    assert np.array_equal(a["q"], b["q"]) and np.array_equal(
+        a["imaginary"], b["imaginary"], equal_nan=True
+    )
+    assert not np.array_equal(a["imaginary"], c["imaginary"], equal_nan=True)
+
+
+def test_controllers_run_on_the_reference_backend_too():
+    scen = load_scenario("planar4")
+    fast = simulate(scen, scen.controller("NoPreview"), SimulationConfig(duration=0.05))
+    ref = simulate(
+        scen, scen.controller("NoPreview", backend="reference"), SimulationConfig(duration=0.05)
+    )
+    assert scen.field("reference").evaluator.name == "reference"
+    assert np.allclose(fast.q, ref.q, atol=1e-9)
