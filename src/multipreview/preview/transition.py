@@ -1,0 +1,176 @@
+"""Transition checks: may the arm move from one configuration to another, safely, in time?
+
+A move from ``q_a`` at ``t_a`` to ``q_b`` at ``t_b`` is *reachable* when no joint
+must exceed its speed limit, and *safe* when every configuration the arm passes
+through keeps its intermediate links out of the scene (S > 0).
+
+The motion modelled is the one the control law makes (Eq. 27): the redundant
+joints go along the straight line from ``z_a`` to ``z_b``, converging exponentially
+at the null-space gain ``K_v`` (or linearly at the speed limit, if slower), while
+the hand moves along its path; the other joints follow from the chart. A fraction
+f of the way is reached at ``t_a + min(t_b - t_a, max(-ln(1 - f) / K_v, f * T_v))``,
+``T_v`` the time the slowest joint needs at its speed limit.
+
+Safety along the move is certified, not sampled at fixed points. Link points move
+by at most ``r_j |dq_j|`` when joint j turns by ``dq_j``, ``r_j`` the chain length
+from joint j to the farthest intermediate link tip plus the largest link radius, so
+the minimum link distance d is Lipschitz in q. Between two solved configurations a,
+b of the move, d stays positive if ``d_a + d_b > sum_j r_j |q_b,j - q_a,j|``. The
+check starts from points at most ``max_step`` apart (in the redundant joints, max
+norm) and halves every segment it cannot certify, down to ``min_step``; a segment
+still uncertified there, a chart that fails to converge, or a configuration outside
+the limits makes the move unsafe. A jump of the chart to another inverse-kinematics
+branch between two points is a large ``|q_b - q_a|`` and is never certified.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from multipreview.chart import TargetBatch
+from multipreview.config import check_fields, require
+from multipreview.evaluator import link_shapes
+from multipreview.field import ChartField
+from multipreview.path import HandPath
+from multipreview.robot import Robot
+
+
+@dataclass(frozen=True)
+class TransitionConfig:
+    """Resolution of the transition check (the ``[controller.preview]`` keys ``check_*``).
+
+    Attributes:
+        max_step_deg: largest spacing of the first points along a move [deg].
+        min_step_deg: spacing below which an uncertified segment makes the move unsafe [deg].
+    """
+
+    max_step_deg: float = 5.0
+    min_step_deg: float = 0.25
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        require(self.max_step_deg > 0, self, "max_step_deg", "> 0 [deg]", self.max_step_deg)
+        ok = 0 < self.min_step_deg <= self.max_step_deg
+        require(ok, self, "min_step_deg", "in (0, max_step_deg] [deg]", self.min_step_deg)
+
+
+class MoveCheck(NamedTuple):
+    """The outcome of checking one move.
+
+    Attributes:
+        safe: reachable, and certified safe along the motion.
+        reachable: within the speed limits.
+        rows: chart + S rows solved for the check (a work counter).
+        min_distance: smallest link distance at the checked points [m] (inf if none).
+    """
+
+    safe: bool
+    reachable: bool
+    rows: int
+    min_distance: float
+
+
+def lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
+    """``(n,)`` r_j: how far a link point can be from joint j's axis [m] (bound).
+
+    The chain length from joint j's origin to the tip of the last intermediate link,
+    plus the largest collision radius; rigid link lengths do not depend on q.
+    """
+    data = robot.model.createData()
+    q0 = robot.neutral()
+    pin.forwardKinematics(robot.model, data, q0)
+    pin.updateFramePlacements(robot.model, data)
+    joints = [data.oMi[i].translation for i in range(1, robot.nq + 1)]
+    tips = [data.oMf[f].translation for f in robot.tip_frame_ids]
+    seg = np.array([np.linalg.norm(tips[i] - joints[i]) for i in range(robot.nq - 1)])
+    radius = max((float(getattr(s.geometry, "radius", 0.0)) for s in link_shapes(robot)), default=0.0)
+    tail = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
+    return np.asarray(tail + radius)
+
+
+class TransitionCheck:
+    """Checks moves between configurations on a chart field along a hand path."""
+
+    def __init__(
+        self,
+        field: ChartField,
+        path: HandPath,
+        K_v: float,
+        config: TransitionConfig | None = None,
+    ) -> None:
+        """Set up.
+
+        Args:
+            field: the chart field (its Newton cap is used for every point).
+            path: the hand path (the targets along the move).
+            K_v: the null-space gain of the control law [1/s].
+            config: the resolution.
+        """
+        self.field, self.path = field, path
+        self.K_v = float(K_v)
+        self.config = config or TransitionConfig()
+        self.radii = lipschitz_radii(field.robot)
+        self.vmax = field.robot.velocity_limit
+        self.rows = 0
+
+    def reachable(self, q_a: NDArray[np.float64], q_b: NDArray[np.float64], dt: float) -> bool:
+        """Every joint within its speed limit over ``dt`` [s] (all joints: IK branches)."""
+        return bool(np.all(np.abs(q_b - q_a) <= self.vmax * dt + 1e-12))
+
+    def times(self, f: NDArray[np.float64], q_a: NDArray[np.float64], q_b: NDArray[np.float64], t_a: float, t_b: float) -> NDArray[np.float64]:
+        """When the arm is at fraction ``f`` of the move (module docstring) [s]."""
+        T_v = float(np.max(np.abs(q_b - q_a) / self.vmax))
+        with np.errstate(divide="ignore"):
+            expo = -np.log1p(-np.minimum(f, 1.0)) / max(self.K_v, 1e-9)
+        return np.asarray(t_a + np.minimum(t_b - t_a, np.maximum(expo, f * T_v)))
+
+    def _solve(self, f: NDArray[np.float64], q_a: NDArray[np.float64], q_b: NDArray[np.float64], t_a: float, t_b: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Configurations and min link distances at fractions ``f`` (-inf: infeasible)."""
+        red = self.field.redundant_index
+        Q0 = q_a + f[:, None] * (q_b - q_a)
+        tt = self.times(f, q_a, q_b, t_a, t_b)
+        R = np.stack([self.path.rotation_at(float(t)) for t in tt])
+        targets = TargetBatch(np.atleast_2d(self.path.position(tt)), R)
+        sol = self.field.configurations(Q0[:, red], targets, Q0)
+        d = np.full(f.size, -np.inf)
+        ok = sol.converged
+        if ok.any():
+            ev = self.field.evaluator.evaluate(sol.Q[ok])
+            d[ok] = np.where(ev.feasible, ev.distances.min(axis=1), -np.inf)
+        self.rows += f.size
+        return sol.Q, d
+
+    def check(self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float) -> MoveCheck:
+        """Check the move ``q_a`` at ``t_a`` -> ``q_b`` at ``t_b`` (both solved configurations)."""
+        rows0 = self.rows
+        if not self.reachable(q_a, q_b, t_b - t_a):
+            return MoveCheck(False, False, 0, float("inf"))
+        red = self.field.redundant_index
+        span = float(np.max(np.abs(q_b[red] - q_a[red])))
+        n = max(1, int(np.ceil(span / np.radians(self.config.max_step_deg))))
+        f = np.linspace(0.0, 1.0, n + 1)
+        Q, d = self._solve(f, q_a, q_b, t_a, t_b)
+        min_f = np.radians(self.config.min_step_deg) / max(span, 1e-12)
+        while True:
+            if not np.all(np.isfinite(d)) or np.any(d <= 0):
+                return MoveCheck(False, True, self.rows - rows0, float(np.min(d)))
+            bound = np.abs(np.diff(Q, axis=0)) @ self.radii
+            bad = np.flatnonzero(d[:-1] + d[1:] <= bound)
+            if bad.size == 0:
+                return MoveCheck(True, True, self.rows - rows0, float(np.min(d)))
+            if np.any(f[bad + 1] - f[bad] < min_f):
+                return MoveCheck(False, True, self.rows - rows0, float(np.min(d)))
+            mid = 0.5 * (f[bad] + f[bad + 1])
+            Qm, dm = self._solve(mid, q_a, q_b, t_a, t_b)
+            order = np.argsort(np.concatenate([f, mid]), kind="stable")
+            f = np.concatenate([f, mid])[order]
+            Q, d = np.concatenate([Q, Qm])[order], np.concatenate([d, dm])[order]
+
+    def safe(self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float) -> bool:
+        """:meth:`check`'s verdict alone."""
+        return self.check(q_a, t_a, q_b, t_b).safe
