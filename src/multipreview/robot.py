@@ -10,25 +10,37 @@ Specs understood by :func:`load_robot`:
 - ``"pa10"``, ``"planar4"``: the xacro models shipped in ``urdf/``;
 - a path to a ``.urdf`` or ``.xacro`` file;
 - an ``example-robot-data`` robot name (``"panda"``, ``"ur5"``, ``"z1"``, ...).
+
+Trust: a xacro file is code. xacro evaluates ``${...}`` with Python's ``eval``
+(its "no builtins, no ``__`` names" check is escapable through ``python.vars``
+and ``python.type``), ``$(eval ...)`` with Python's full builtins, and
+``$(env ...)`` / ``$(optenv ...)`` copy environment variables into the URDF.
+:func:`load_robot` therefore expands a xacro file that is not a built-in model
+in *untrusted* mode unless ``trusted=True`` is given (see :func:`expand_xacro`
+and :data:`SAFE_XACRO_CALLS` for what that mode allows).
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
+import tempfile
 import xml.dom.minidom
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from multipreview._arrays import as_batch, as_vector, readonly
+from multipreview._xacro_safety import trusted_expansion, untrusted_expansion
 from multipreview.errors import FrameError, ModelLoadError, choices
 
 XACRO_NS = "http://www.ros.org/wiki/xacro"
@@ -83,32 +95,141 @@ def erd_robot_names() -> dict[str, Path]:
     return names
 
 
+def read_utf8(path: Path, what: str = "file") -> str:
+    """The text of ``path``, decoded as UTF-8.
+
+    Raises:
+        ModelLoadError: the file cannot be read or is not UTF-8 (names the byte offset).
+    """
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ModelLoadError(f"{path}: cannot read the {what}: {exc.strerror or exc}") from exc
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelLoadError(
+            f"{path}: the {what} is not UTF-8 text (byte {exc.start}: "
+            f"{data[exc.start : exc.start + 1]!r}); save it as UTF-8"
+        ) from exc
+
+
 def xacro_args(path: Path) -> dict[str, str | None]:
     """The ``<xacro:arg>`` names declared in a xacro file, with their defaults.
 
     Raises:
-        ModelLoadError: the file is not well-formed XML.
+        ModelLoadError: the file is not UTF-8 or not well-formed XML.
     """
+    text = read_utf8(path, "xacro file")
     try:
-        root = ET.parse(path).getroot()
+        root = ET.fromstring(text.encode("utf-8"))
     except ET.ParseError as exc:
         raise ModelLoadError(f"{path}: not well-formed XML: {exc}") from exc
     return {el.attrib["name"]: el.attrib.get("default") for el in root.iter(f"{{{XACRO_NS}}}arg")}
 
 
-def _format_arg(value: object) -> str:
+class ArgRule(NamedTuple):
+    """What a built-in model's xacro argument accepts.
+
+    Attributes:
+        size: how many numbers (3 for ``base_xyz``).
+        low: exclusive lower bound of each number.
+        high: exclusive upper bound of each number.
+        meaning: what the argument is, for messages.
+    """
+
+    size: int
+    low: float
+    high: float
+    meaning: str
+
+
+_LENGTH = ArgRule(1, 0.0, 10.0, "a length [m]")
+_XYZ = ArgRule(3, -1000.0, 1000.0, "a position 'x y z' [m]")
+
+#: Rules for the xacro arguments of the built-in models (checked before expansion).
+BUILTIN_ARG_RULES: dict[str, dict[str, ArgRule]] = {
+    "pa10": {
+        "tool_length": _LENGTH,
+        "base_xyz": _XYZ,
+        "s3_offset": ArgRule(1, 0.0, 0.45, "S3's height above S2 [m], within the upper arm"),
+        "e2_offset": ArgRule(1, 0.0, 0.48, "E2's distance beyond E1 [m], within the forearm"),
+    },
+    "planar4": {
+        **{f"l{i}": _LENGTH for i in range(1, 5)},
+        "radius": ArgRule(1, 0.0, 1.0, "the link radius [m]"),
+        "base_xyz": _XYZ,
+    },
+}
+
+
+def _arg_numbers(where: str, value: object) -> list[float]:
+    """The numbers in an argument value: a number, a sequence, or text ``"x y z"``."""
+    parts: list[object]
     if isinstance(value, str):
+        parts = list(value.replace(",", " ").split())
+    elif isinstance(value, Sequence | np.ndarray):
+        parts = list(value)
+    else:
+        parts = [value]
+    numbers = []
+    for part in parts:
+        if isinstance(part, bool) or not isinstance(part, str | int | float | np.number):
+            raise ModelLoadError(f"{where}: expected numbers, got {value!r}")
+        try:
+            numbers.append(float(part))
+        except ValueError:
+            raise ModelLoadError(f"{where}: expected numbers, got {value!r}") from None
+    return numbers
+
+
+def check_builtin_args(robot: str, args: dict[str, object]) -> None:
+    """Check the xacro arguments of built-in model ``robot`` against :data:`BUILTIN_ARG_RULES`.
+
+    Raises:
+        ModelLoadError: a value that is not the right count of finite numbers in range,
+            naming the argument, what it is, and the value.
+    """
+    rules = BUILTIN_ARG_RULES.get(robot, {})
+    for name, value in args.items():
+        rule = rules.get(name)
+        if rule is None:
+            continue  # unknown names are reported by expand_xacro with the valid ones
+        where = f"{robot}: xacro argument {name} ({rule.meaning})"
+        numbers = _arg_numbers(where, value)
+        if len(numbers) != rule.size:
+            raise ModelLoadError(f"{where}: expected {rule.size} number(s), got {value!r}")
+        for x in numbers:
+            if not (math.isfinite(x) and rule.low < x < rule.high):
+                raise ModelLoadError(
+                    f"{where}: expected finite number(s) in ({rule.low:g}, {rule.high:g}), "
+                    f"got {value!r}"
+                )
+
+
+def _format_arg(path: Path, name: str, value: object) -> str:
+    """A xacro argument as text; numbers must be finite, strings must not read as nan/inf."""
+    where = f"{path}: xacro argument {name}"
+    if isinstance(value, str):
+        with contextlib.suppress(ValueError):
+            if not math.isfinite(float(value)):
+                raise ModelLoadError(f"{where}: expected a finite value, got {value!r}")
         return value
-    if isinstance(value, Sequence | np.ndarray):
-        return " ".join(repr(float(v)) for v in value)
-    return repr(float(value))  # type: ignore[arg-type]
+    numbers = _arg_numbers(where, value)
+    bad = [x for x in numbers if not math.isfinite(x)]
+    if bad:
+        raise ModelLoadError(f"{where}: expected finite numbers, got {value!r}")
+    return " ".join(repr(x) for x in numbers)
 
 
-def expand_xacro(path: str | os.PathLike[str], **args: object) -> str:
+def expand_xacro(path: str | os.PathLike[str], *, trusted: bool = False, **args: object) -> str:
     """Expand a xacro file with the ``xacro`` Python package (no ROS) into URDF text.
 
     Args:
         path: the ``.xacro`` file.
+        trusted: expand as xacro does, running any Python the file holds. When False
+            (the default), ``$(eval)``, ``$(env)``, ``$(optenv)`` and any ``${...}``
+            beyond plain arithmetic are refused (:mod:`multipreview._xacro_safety`).
         **args: values for its ``<xacro:arg>`` (numbers, strings, or sequences such as
             ``base_xyz=(x, y, z)`` [m]).
 
@@ -116,7 +237,8 @@ def expand_xacro(path: str | os.PathLike[str], **args: object) -> str:
         The URDF as text, without xacro's banner comment.
 
     Raises:
-        ModelLoadError: missing file, malformed XML, unknown argument, or xacro error.
+        ModelLoadError: missing or non-UTF-8 file, malformed XML, unknown or non-finite
+            argument, a construct refused in untrusted mode, or a xacro error.
     """
     import xacro  # imported here: it is slow to import and only this function needs it
 
@@ -130,11 +252,18 @@ def expand_xacro(path: str | os.PathLike[str], **args: object) -> str:
             f"{path}: unknown xacro argument(s) {choices(unknown)}; "
             f"arguments are: {choices(declared) or '(none)'}"
         )
-    mappings = {k: _format_arg(v) for k, v in args.items()}
-    try:
-        doc = xacro.process_file(str(path), mappings=mappings)
-    except Exception as exc:  # xacro raises XacroException, NameError, xml errors...
-        raise ModelLoadError(f"{path}: xacro expansion failed: {exc}") from exc
+    mappings = {k: _format_arg(path, k, v) for k, v in args.items()}
+    guard = trusted_expansion if trusted else untrusted_expansion
+    with guard() as refusals:
+        try:
+            doc = xacro.process_file(str(path), mappings=mappings)
+        except Exception as exc:  # xacro raises XacroException, NameError, xml errors...
+            if refusals:
+                raise ModelLoadError(
+                    f"{path}: untrusted xacro: {refusals[0]}. A xacro file is code: load it with "
+                    "trusted=True (CLI: --trusted) only if you trust its author"
+                ) from exc
+            raise ModelLoadError(f"{path}: xacro expansion failed: {exc}") from exc
     for node in list(doc.childNodes):
         if node.nodeType == xml.dom.minidom.Node.COMMENT_NODE and (
             "by xacro" in node.data or "BY HAND" in node.data or set(node.data.strip()) <= {"="}
@@ -285,9 +414,19 @@ class Robot:
         return np.clip(np.zeros(self.nq), self.lower, self.upper)
 
 
-def _resolve(spec: str | os.PathLike[str]) -> tuple[Path, str]:
+def _resolve(spec: object) -> tuple[Path, str]:
     """Find the file for ``spec``; return it and its default hand frame name ('' = last frame)."""
+    if not isinstance(spec, str | os.PathLike):
+        raise ModelLoadError(
+            f"robot spec must be a name or a path (str or os.PathLike), got "
+            f"{type(spec).__name__} {spec!r}; built-in robots are: {choices(BUILTIN_ROBOTS)}"
+        )
     text = os.fspath(spec)
+    if not isinstance(text, str) or not text.strip():
+        raise ModelLoadError(
+            f"robot spec must be a non-empty name or path, got {text!r}; "
+            f"built-in robots are: {choices(BUILTIN_ROBOTS)}"
+        )
     if text in BUILTIN_ROBOTS:
         return data_dir("urdf") / BUILTIN_ROBOTS[text], ""
     path = Path(text)
@@ -295,13 +434,119 @@ def _resolve(spec: str | os.PathLike[str]) -> tuple[Path, str]:
         if not path.is_file():
             raise ModelLoadError(f"robot file not found: {path}")
         return path, ""
-    erd = erd_robot_names()
+    try:
+        erd = erd_robot_names()
+    except ModelLoadError:
+        erd = {}
     if text in erd:
         return erd[text], ""
     raise ModelLoadError(
         f"unknown robot {text!r}; give a .urdf/.xacro path, a built-in robot "
         f"({choices(BUILTIN_ROBOTS)}), or an example-robot-data name ({choices(sorted(erd))})"
     )
+
+
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[list[str]]:
+    """Redirect file descriptor 2 (where urdfdom and Pinocchio print) into a list."""
+    captured: list[str] = []
+    sys.stderr.flush()
+    with tempfile.TemporaryFile() as tmp:
+        saved = os.dup(2)
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield captured
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            captured.append(tmp.read().decode("utf-8", "replace").strip())
+
+
+def _check_joints(model: pin.Model, where: str) -> None:
+    """Each joint: 1-DoF revolute/prismatic, finite lower < upper, speed > 0, finite origin."""
+    for j in range(1, model.njoints):
+        name, kind = model.names[j], model.joints[j].shortname()
+        if kind not in _REVOLUTE + _PRISMATIC or model.joints[j].nq != 1:
+            raise ModelLoadError(
+                f"{where}: joint {name!r} is {kind}; multipreview supports 1-DoF "
+                "revolute and prismatic joints (a 'continuous' URDF joint is not one: "
+                "give it limits)"
+            )
+        i = model.joints[j].idx_q
+        lo, hi = float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+        speed = float(model.velocityLimit[model.joints[j].idx_v])
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ModelLoadError(
+                f"{where}: joint {name!r} limits must be finite with lower < upper, got "
+                f"lower = {lo}, upper = {hi}"
+            )
+        if not (math.isfinite(speed) and speed > 0.0):
+            raise ModelLoadError(
+                f"{where}: joint {name!r} velocity limit must be finite and > 0, got {speed}"
+            )
+        placement = model.jointPlacements[j]
+        if not np.all(np.isfinite(placement.homogeneous)):
+            raise ModelLoadError(f"{where}: joint {name!r} origin is not finite: {placement}")
+
+
+def _shape_sizes(geom: object) -> dict[str, float]:
+    """The size parameters of a Coal primitive, by name (empty for a mesh)."""
+    import coal
+
+    if isinstance(geom, coal.Box):
+        return {f"size[{k}]": 2.0 * float(v) for k, v in enumerate(geom.halfSide)}
+    if isinstance(geom, coal.Sphere):
+        return {"radius": float(geom.radius)}
+    if isinstance(geom, coal.Cylinder | coal.Capsule | coal.Cone):
+        return {"radius": float(geom.radius), "length": 2.0 * float(geom.halfLength)}
+    return {}
+
+
+def _check_geometry(collision: pin.GeometryModel, where: str) -> None:
+    """Every collision primitive has finite sizes > 0 and a finite placement."""
+    for obj in collision.geometryObjects:
+        for key, value in _shape_sizes(obj.geometry).items():
+            if not (math.isfinite(value) and value > 0.0):
+                raise ModelLoadError(
+                    f"{where}: collision geometry {obj.name!r}: {key} must be finite and > 0 "
+                    f"[m], got {value}"
+                )
+        if not np.all(np.isfinite(obj.placement.homogeneous)):
+            raise ModelLoadError(
+                f"{where}: collision geometry {obj.name!r} placement is not finite"
+            )
+
+
+def _build_models(
+    urdf: str, where: str, package_dirs: list[str]
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
+    """Pinocchio model, collision and visual geometry from URDF text; parser output kept."""
+    try:
+        ET.fromstring(urdf.encode("utf-8"))
+    except ET.ParseError as exc:
+        raise ModelLoadError(f"{where}: not well-formed URDF: {exc}") from exc
+    with _captured_stderr() as noise:
+        try:
+            model = pin.buildModelFromXML(urdf)
+            collision = pin.buildGeomFromUrdfString(
+                model, urdf, pin.GeometryType.COLLISION, package_dirs=package_dirs
+            )
+            visual = pin.buildGeomFromUrdfString(
+                model, urdf, pin.GeometryType.VISUAL, package_dirs=package_dirs
+            )
+        except (RuntimeError, ValueError) as exc:
+            error: Exception | None = exc
+        else:
+            error = None
+    if error is not None:
+        detail = " ".join(line.strip() for line in noise[0].splitlines() if line.strip())
+        raise ModelLoadError(
+            f"{where}: not a valid URDF model: {error}"
+            + (f" (URDF parser: {detail})" if detail else "")
+        ) from error
+    return model, collision, visual
 
 
 def _serial_chain(model: pin.Model, hand_id: int) -> list[int]:
@@ -339,80 +584,104 @@ def _add_tip_frames(model: pin.Model) -> tuple[str, ...]:
 
 
 def load_robot(
-    spec: str | os.PathLike[str], hand: str | None = None, **xacro_args: object
+    spec: str | os.PathLike[str],
+    hand: str | None = None,
+    *,
+    trusted: bool = False,
+    **xacro_args: object,
 ) -> Robot:
     """Load a serial arm from a built-in name, a URDF/xacro path or example-robot-data.
 
     Joints not on the chain from the base to the hand (a gripper's fingers) are
     locked at zero. Mesh files are found through ``package://`` URIs relative to the
-    file's folder and to example-robot-data.
+    file's folder and to example-robot-data. The joints must have finite limits
+    ``lower < upper`` and a finite speed limit > 0; collision primitives finite
+    sizes > 0.
 
     Args:
         spec: ``"pa10"``, ``"planar4"``, a ``.urdf``/``.xacro`` path, or an
             example-robot-data robot name.
         hand: the hand frame (tip of the last link); default: the model's last frame.
+        trusted: expand a user's xacro file as xacro does, running the Python it
+            holds (see :func:`expand_xacro`); the built-in models are always trusted.
         **xacro_args: arguments for a xacro file (e.g. ``tool_length=0.2`` [m],
-            ``base_xyz=(-0.5, -0.05, 0)`` [m]).
+            ``base_xyz=(-0.5, -0.05, 0)`` [m]); a built-in model's are checked first
+            against :data:`BUILTIN_ARG_RULES`.
 
     Returns:
         The robot.
 
     Raises:
-        ModelLoadError: unknown name, missing or malformed file, bad xacro argument,
-            or a chain with joints other than 1-DoF revolute/prismatic.
+        ModelLoadError: unknown name, missing, non-UTF-8 or malformed file, bad xacro
+            argument, a xacro construct refused in untrusted mode, invalid limits or
+            geometry, or a chain with joints other than 1-DoF revolute/prismatic.
         FrameError: unknown hand frame.
     """
     path, default_hand = _resolve(spec)
+    if hand is not None and not (isinstance(hand, str) and hand):
+        raise FrameError(f"{path}: hand must be a frame name, got {hand!r}")
+    builtin = next((k for k, v in BUILTIN_ROBOTS.items() if spec == k), None)
     if path.name.endswith(".xacro"):
-        urdf = expand_xacro(path, **xacro_args)
+        if builtin:
+            check_builtin_args(builtin, xacro_args)
+        urdf = expand_xacro(path, trusted=trusted or builtin is not None, **xacro_args)
     elif xacro_args:
         raise ModelLoadError(
             f"{path}: xacro arguments {choices(xacro_args)} given for a plain URDF"
         )
     else:
-        urdf = path.read_text()
-    try:
-        ET.fromstring(urdf.encode())
-    except ET.ParseError as exc:
-        raise ModelLoadError(f"{path}: not well-formed URDF: {exc}") from exc
+        urdf = read_utf8(path, "URDF file")
+    return robot_from_urdf(urdf, hand=hand or default_hand or None, source=path)
 
-    package_dirs = [str(path.parent.resolve()), str(path.parent.parent.resolve())]
+
+def robot_from_urdf(
+    urdf: str, hand: str | None = None, source: str | os.PathLike[str] | None = None
+) -> Robot:
+    """Build a robot from URDF text (no xacro: nothing in it is run).
+
+    This is how a run file's embedded URDF is loaded back.
+
+    Args:
+        urdf: the URDF text.
+        hand: the hand frame; default: the model's last frame.
+        source: the file the text came from: names it in messages, and its folder
+            (and that folder's parent) is searched for ``package://`` meshes.
+
+    Raises:
+        ModelLoadError: not a valid URDF, invalid limits or geometry, or unsupported joints.
+        FrameError: unknown hand frame.
+    """
+    if not isinstance(urdf, str) or not urdf.strip():
+        raise ModelLoadError(f"URDF text must be a non-empty string, got {urdf!r:.80}")
+    path = Path(source) if source is not None else None
+    where = str(path) if path is not None else "URDF text"
+    package_dirs = []
+    if path is not None:
+        package_dirs = [str(path.parent.resolve()), str(path.parent.parent.resolve())]
     with contextlib.suppress(ModelLoadError):  # meshes of example-robot-data, when installed
         package_dirs.append(str(erd_robots_dir().parent.parent))
-    try:
-        model = pin.buildModelFromXML(urdf)
-        collision = pin.buildGeomFromUrdfString(
-            model, urdf, pin.GeometryType.COLLISION, package_dirs=package_dirs
-        )
-        visual = pin.buildGeomFromUrdfString(
-            model, urdf, pin.GeometryType.VISUAL, package_dirs=package_dirs
-        )
-    except (RuntimeError, ValueError) as exc:
-        raise ModelLoadError(f"{path}: Pinocchio could not build the model: {exc}") from exc
+    model, collision, visual = _build_models(urdf, where, package_dirs)
 
-    hand_name = hand or default_hand or model.frames[len(model.frames) - 1].name
+    hand_name = hand or model.frames[len(model.frames) - 1].name
     if not model.existFrame(hand_name):
         frames = [f.name for f in model.frames]
-        raise FrameError(f"{path}: unknown hand frame {hand_name!r}; frames are: {choices(frames)}")
+        raise FrameError(
+            f"{where}: unknown hand frame {hand_name!r}; frames are: {choices(frames)}"
+        )
     chain = _serial_chain(model, int(model.getFrameId(hand_name)))
     if not chain:
-        raise ModelLoadError(f"{path}: hand frame {hand_name!r} is not moved by any joint")
+        raise ModelLoadError(f"{where}: hand frame {hand_name!r} is not moved by any joint")
     to_lock = [j for j in range(1, model.njoints) if j not in chain]
     if to_lock:
         model, (collision, visual) = pin.buildReducedModel(
             model, [collision, visual], to_lock, pin.neutral(model)
         )
-    for j in range(1, model.njoints):
-        kind = model.joints[j].shortname()
-        if kind not in _REVOLUTE + _PRISMATIC or model.joints[j].nq != 1:
-            raise ModelLoadError(
-                f"{path}: joint {model.names[j]!r} is {kind}; multipreview supports 1-DoF "
-                "revolute and prismatic joints (a 'continuous' URDF joint is not one: "
-                "give it limits)"
-            )
+    _check_joints(model, where)
+    _check_geometry(collision, where)
     tips = (*_add_tip_frames(model), hand_name)
+    default_name = path.stem if path is not None else "robot"
     return Robot(
-        name=ET.fromstring(urdf.encode()).attrib.get("name", path.stem),
+        name=ET.fromstring(urdf.encode("utf-8")).attrib.get("name", default_name),
         model=model,
         collision_model=collision,
         visual_model=visual,
