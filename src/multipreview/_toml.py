@@ -33,14 +33,24 @@ def read_toml(
         The parsed table and the file it came from.
 
     Raises:
-        error: unknown name, missing file, or bad TOML (the message names the file).
+        error: unknown name, missing, unreadable or non-UTF-8 file, or bad TOML (the
+            message names the file).
     """
     text = os.fspath(spec)
     path = shipped.get(text, Path(text))
     if not path.is_file():
         raise error(f"{what} file not found: {text}; shipped {what}s are: {choices(shipped)}")
     try:
-        return tomllib.loads(path.read_text()), path
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise error(f"{path}: cannot read the {what} file: {exc.strerror or exc}") from exc
+    try:
+        return tomllib.loads(raw.decode("utf-8")), path
+    except UnicodeDecodeError as exc:
+        raise error(
+            f"{path}: the {what} file is not UTF-8 text (byte {exc.start}: "
+            f"{raw[exc.start : exc.start + 1]!r}); save it as UTF-8"
+        ) from exc
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{path}: not valid TOML: {exc}") from exc
 

@@ -4,6 +4,15 @@ Formulation Sec. 3: a link at signed distance d from the object has potential
 ``phi(d) = 0`` for ``d >= d_s`` and ``phi(d) = -1000 ((d_s - d) / d_s)^2`` inside
 the safety distance ``d_s``; ``phi = -1000`` at contact, below -1000 is a
 collision. A configuration's potential is its worst link's, ``Phi = min_i phi_i``.
+
+Non-finite distances: Coal's EPA sometimes fails on a deep penetration (of a
+cylinder, for one) and returns ``-DBL_MAX``. Every distance entering the
+potential, and every distance Coal returns to the evaluator, is therefore
+clamped by :func:`clamp_distance`: a penetration deeper than
+:data:`MAX_PENETRATION` (or a NaN, which only a failed computation gives) counts
+as a penetration of exactly ``MAX_PENETRATION``. S is then finite (and < 0) for
+every configuration inside the joint limits; ``+inf`` (a link with no collision
+shape) stays and means "far".
 """
 
 from __future__ import annotations
@@ -16,14 +25,38 @@ from multipreview.errors import ShapeError
 #: Potential at contact; below it a link penetrates the object.
 CONTACT_POTENTIAL = -1000.0
 
+#: Deepest penetration [m] a distance reports: ``d < -MAX_PENETRATION``, ``-inf`` and NaN
+#: become ``-MAX_PENETRATION`` (Coal returns -1.8e308 when its EPA fails).
+MAX_PENETRATION = 1.0
+
+
+def clamp_distance(d: ArrayLike) -> NDArray[np.float64]:
+    """Signed distances [m] with NaN and penetrations beyond :data:`MAX_PENETRATION` clamped.
+
+    ``+inf`` (no shape) is kept; the result is never NaN and never below
+    ``-MAX_PENETRATION``.
+    """
+    arr = np.asarray(d, dtype=float)
+    return np.asarray(np.where(np.isnan(arr), -MAX_PENETRATION, np.maximum(arr, -MAX_PENETRATION)))
+
+
+def _check_safety_distance(safety_distance: float) -> float:
+    value = float(safety_distance)
+    if not (np.isfinite(value) and value > 0.0):
+        raise ShapeError(f"safety distance d_s must be > 0 and finite [m], got {safety_distance}")
+    return value
+
 
 def link_potential(d: ArrayLike, safety_distance: float) -> NDArray[np.float64]:
-    """``phi(d)`` for signed distances ``d`` [m], any shape; same shape out."""
-    if not safety_distance > 0.0:
-        raise ShapeError(f"safety distance d_s must be > 0 [m], got {safety_distance}")
-    gap = (
-        safety_distance - np.minimum(np.asarray(d, dtype=float), safety_distance)
-    ) / safety_distance
+    """``phi(d)`` for signed distances ``d`` [m], any shape; same shape out.
+
+    ``d`` is clamped by :func:`clamp_distance` first, so phi is finite.
+
+    Raises:
+        ShapeError: ``d_s`` not finite and > 0.
+    """
+    d_s = _check_safety_distance(safety_distance)
+    gap = (d_s - np.minimum(clamp_distance(d), d_s)) / d_s
     return np.asarray(CONTACT_POTENTIAL * gap * gap + 0.0)  # + 0.0: no negative zero
 
 
@@ -38,8 +71,13 @@ def potential_factor(d_min: ArrayLike, safety_distance: float) -> NDArray[np.flo
     Written as ``(d / d_s) (2 - d / d_s)`` for ``d < d_s`` (1 beyond), which equals
     ``1 + phi(d) / 1000`` but keeps the sign of ``d`` exactly: S < 0 on every
     penetration, however shallow, where ``1 + phi / 1000`` would round to 0.
+    ``d_min`` is clamped by :func:`clamp_distance` first, so the factor is finite.
+
+    Raises:
+        ShapeError: ``d_s`` not finite and > 0.
     """
-    x = np.minimum(np.asarray(d_min, dtype=float), safety_distance) / safety_distance
+    d_s = _check_safety_distance(safety_distance)
+    x = np.minimum(clamp_distance(d_min), d_s) / d_s
     return np.asarray(x * (2.0 - x))
 
 

@@ -16,7 +16,12 @@ potential (formulation Sec. 3)::
 
 Sphere: ``radius``; cylinder and capsule: ``radius`` and ``length`` (along the
 shape's z axis; a capsule's length is that of its segment); mesh: ``file``
-(relative to the scene file) and optional ``scale``, loaded as a Coal BVH.
+(relative to the scene file) and optional ``scale``, loaded as a Coal BVH when the
+scene is read (a file Coal cannot read as a mesh is a :class:`SceneError`).
+
+Values: names and descriptions are strings; sizes are finite and in
+``(0, MAX_SCENE_LENGTH]`` [m]; positions finite with ``|x| <= MAX_SCENE_LENGTH``;
+angles finite; colours four numbers in [0, 1]; the file is UTF-8 TOML.
 """
 
 from __future__ import annotations
@@ -47,6 +52,9 @@ SHAPE_FIELDS: dict[str, tuple[str, ...]] = {
 }
 _COMMON_FIELDS = ("name", "type", "xyz", "rpy", "color", "role")
 _OPTIONAL = {"mesh": ("scale",)}
+
+#: Largest size or coordinate [m] a scene may hold (beyond it Coal loses precision).
+MAX_SCENE_LENGTH = 1000.0
 
 
 @dataclass(frozen=True)
@@ -132,21 +140,50 @@ def builtin_scenes() -> dict[str, Path]:
     return {p.stem: p for p in sorted(data_dir("scenes").glob("*.toml"))}
 
 
-def _number(where: str, value: Any, positive: bool = False) -> float:
+def _number(
+    where: str, value: Any, positive: bool = False, bound: float = MAX_SCENE_LENGTH
+) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise SceneError(f"{where}: expected a number, got {value!r}")
+        raise SceneError(f"{where}: expected a number, got {type(value).__name__} {value!r}")
     x = float(value)
     if not np.isfinite(x):
         raise SceneError(f"{where}: expected a finite number, got {value!r}")
     if positive and x <= 0.0:
         raise SceneError(f"{where}: must be > 0, got {value!r}")
+    if abs(x) > bound:
+        raise SceneError(f"{where}: must be within [-{bound:g}, {bound:g}], got {value!r}")
     return x
 
 
-def _vector(where: str, value: Any, size: int, positive: bool = False) -> NDArray[np.float64]:
+def _vector(
+    where: str, value: Any, size: int, positive: bool = False, bound: float = MAX_SCENE_LENGTH
+) -> NDArray[np.float64]:
     if not isinstance(value, list) or len(value) != size:
         raise SceneError(f"{where}: expected a list of {size} numbers, got {value!r}")
-    return np.array([_number(f"{where}[{i}]", v, positive) for i, v in enumerate(value)])
+    return np.array([_number(f"{where}[{i}]", v, positive, bound) for i, v in enumerate(value)])
+
+
+def _text(where: str, value: Any) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise SceneError(f"{where}: expected a non-empty string, got {value!r}")
+    return value
+
+
+def _mesh(where: str, table: Mapping[str, Any], folder: Path) -> tuple[Path, NDArray[np.float64]]:
+    """The mesh file (checked to load as a mesh with Coal) and its scale."""
+    mesh_file = (folder / _text(f"{where}.file", table["file"])).resolve()
+    if not mesh_file.is_file():
+        raise SceneError(f"{where}.file: mesh not found: {mesh_file}")
+    scale = _vector(f"{where}.scale", table.get("scale", [1.0, 1.0, 1.0]), 3, positive=True)
+    try:
+        coal.MeshLoader().load(str(mesh_file), scale)
+    except (ValueError, RuntimeError) as exc:
+        reason = " ".join(str(exc).split("message:", 1)[-1].split("Hint:")[0].split())
+        raise SceneError(
+            f"{where}.file: {mesh_file} is not a mesh Coal can read ({reason}); "
+            "give an STL, OBJ, DAE or PLY file"
+        ) from exc
+    return mesh_file, scale
 
 
 def _shape(where: str, table: Mapping[str, Any], folder: Path) -> Shape:
@@ -155,8 +192,9 @@ def _shape(where: str, table: Mapping[str, Any], folder: Path) -> Shape:
     for key in ("name", "type"):
         if key not in table:
             raise SceneError(f"{where}: missing field {key!r}")
+    name = _text(f"{where}.name", table["name"])
     kind = table["type"]
-    if kind not in SHAPE_FIELDS:
+    if not isinstance(kind, str) or kind not in SHAPE_FIELDS:
         raise SceneError(
             f"{where}.type: unknown shape {kind!r}; shapes are: {choices(SHAPE_FIELDS)}"
         )
@@ -183,19 +221,18 @@ def _shape(where: str, table: Mapping[str, Any], folder: Path) -> Shape:
             ]
         )
     else:
-        mesh_file = (folder / str(table["file"])).resolve()
-        if not mesh_file.is_file():
-            raise SceneError(f"{where}.file: mesh not found: {mesh_file}")
-        params = _vector(f"{where}.scale", table.get("scale", [1.0, 1.0, 1.0]), 3, positive=True)
+        mesh_file, params = _mesh(where, table, folder)
     xyz = _vector(f"{where}.xyz", table.get("xyz", [0.0, 0.0, 0.0]), 3)
-    rpy = _vector(f"{where}.rpy", table.get("rpy", [0.0, 0.0, 0.0]), 3)
+    rpy = _vector(f"{where}.rpy", table.get("rpy", [0.0, 0.0, 0.0]), 3, bound=1e3)
     color = table.get("color", [0.6, 0.6, 0.65, 1.0])
     rgba = _vector(f"{where}.color", color, 4)
+    if np.any((rgba < 0.0) | (rgba > 1.0)):
+        raise SceneError(f"{where}.color: expected 4 numbers in [0, 1] (RGBA), got {color!r}")
     role = table.get("role", "obstacle")
-    if role not in ("target", "obstacle"):
+    if not isinstance(role, str) or role not in ("target", "obstacle"):
         raise SceneError(f"{where}.role: expected 'target' or 'obstacle', got {role!r}")
     return Shape(
-        name=str(table["name"]),
+        name=name,
         kind=kind,
         params=readonly(params),
         rotation=readonly(pin.rpy.rpyToMatrix(*rpy)),
@@ -222,6 +259,9 @@ def parse_scene(data: Mapping[str, Any], source: Path) -> Scene:
     if "safety_distance" not in data:
         raise SceneError(f"{where}: missing field 'safety_distance' (d_s [m])")
     d_s = _number(f"{where}: safety_distance", data["safety_distance"], positive=True)
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise SceneError(f"{where}: {key}: expected a string, got {data[key]!r}")
     raw = data.get("shapes")
     if not isinstance(raw, list) or not raw:
         raise SceneError(f"{where}: missing field 'shapes' (a non-empty array of tables)")
@@ -243,7 +283,13 @@ def load_scene(spec: str | os.PathLike[str]) -> Scene:
     """Read a scene: a shipped scene name (``"pa10-paper"``) or a TOML file path.
 
     Raises:
-        SceneError: unknown name, missing file, bad TOML, or an invalid field.
+        SceneError: not a str/path, unknown name, missing or non-UTF-8 file, bad TOML,
+            or an invalid field.
     """
+    if not isinstance(spec, str | os.PathLike):
+        raise SceneError(
+            f"scene must be a name or a path, got {type(spec).__name__} {spec!r}; "
+            f"shipped scenes are: {choices(builtin_scenes())}"
+        )
     data, path = read_toml(spec, builtin_scenes(), "scene", SceneError)
     return parse_scene(data, path)

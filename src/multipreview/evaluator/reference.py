@@ -2,7 +2,9 @@
 
 Slow and plain, so that it can be trusted: ``M_i = J_i (I - J_n^+ J_n)`` is formed
 as written (Eq. 24) and its singular values taken by SVD; every link-shape /
-scene-shape pair goes through ``coal.distance``.
+scene-shape pair goes through ``coal.distance``, its result clamped by
+:func:`~multipreview.potential.clamp_distance` (Coal returns -1.8e308 when its EPA
+fails on a deep penetration; it is reported as ``-MAX_PENETRATION``).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from numpy.typing import NDArray
 
 from multipreview.evaluator.base import Evaluator, LinkGeometry, LinkShape, register_backend
 from multipreview.kinematics import Configuration, TaskSpace
+from multipreview.potential import clamp_distance
 from multipreview.robot import Robot
 from multipreview.scene import Scene
 
@@ -39,6 +42,9 @@ class SceneDistances:
     ) -> NDArray[np.float64]:
         """Minimum signed distance per link ``(L,)`` at the kinematics in ``data``.
 
+        Each Coal distance is clamped by :func:`~multipreview.potential.clamp_distance`:
+        never NaN, never below ``-MAX_PENETRATION``; ``+inf`` for a link without pairs.
+
         Args:
             data: Pinocchio data after forward kinematics.
             n_links: L.
@@ -55,7 +61,9 @@ class SceneDistances:
             T = coal.Transform3s(data.oMi[shape.joint] * shape.placement)
             geom, T_obs = self.obstacles[b]
             res = coal.DistanceResult()
-            d = coal.distance(shape.geometry, T, geom, T_obs, self.request, res)
+            d = float(
+                clamp_distance(coal.distance(shape.geometry, T, geom, T_obs, self.request, res))
+            )
             dist[shape.link] = min(dist[shape.link], d)
         return dist
 
