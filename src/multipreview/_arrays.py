@@ -8,13 +8,20 @@ from numpy.typing import ArrayLike, NDArray
 from multipreview.errors import ShapeError
 
 
+def _as_float(x: ArrayLike, name: str) -> NDArray[np.float64]:
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name} must be an array of numbers, got {x!r:.80}: {exc}") from exc
+
+
 def as_vector(x: ArrayLike, size: int, name: str = "q") -> NDArray[np.float64]:
     """Return ``x`` as a finite float vector of length ``size``.
 
     Raises:
-        ShapeError: wrong shape, NaN or inf.
+        ShapeError: not numbers, wrong shape, NaN or inf.
     """
-    arr = np.asarray(x, dtype=float)
+    arr = _as_float(x, name)
     if arr.shape != (size,):
         raise ShapeError(f"{name} must have shape ({size},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -27,9 +34,9 @@ def as_batch(x: ArrayLike, width: int, name: str = "Q") -> NDArray[np.float64]:
     """Return ``x`` as a finite float array of shape ``(N, width)``; a vector becomes N = 1.
 
     Raises:
-        ShapeError: wrong shape, empty batch, NaN or inf.
+        ShapeError: not numbers, wrong shape, empty batch, NaN or inf.
     """
-    arr = np.asarray(x, dtype=float)
+    arr = _as_float(x, name)
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != width or arr.shape[0] == 0:

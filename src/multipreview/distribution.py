@@ -29,6 +29,9 @@ from multipreview.fastkin import CONVERGED, JOINT_LIMIT, NO_CONVERGENCE
 #: beyond it the solve jumped to another IK branch (near a singularity of the chart).
 MAX_JUMP = 0.5
 
+#: Largest number of grid cells a map may have (a smaller step is refused before any work).
+MAX_CELLS = 1_000_000
+
 #: Cell causes.
 FEASIBLE, IK_FAILED, JOINT_LIMIT_CELL, COLLISION = 0, 1, 2, 3
 CAUSE_NAMES = ("feasible", "ik_failed", "joint_limit", "collision")
@@ -61,12 +64,43 @@ class AMSIPMap(NamedTuple):
         """The grid's best S and its (q1, q2) [rad].
 
         Raises:
-            MultipreviewError: no feasible cell.
+            MultipreviewError: no cell has a finite S; the message counts the cells by cause.
         """
         if not np.isfinite(self.S).any():
-            raise MultipreviewError("no feasible cell in the map")
-        a, b = np.unravel_index(int(np.argmax(self.S)), self.S.shape)
-        return float(self.S[a, b]), np.array([self.q1[a], self.q2[b]])
+            raise MultipreviewError(
+                f"no feasible cell in the map at {self._where()}: {self._counts()}"
+            )
+        S = np.where(np.isfinite(self.S), self.S, -np.inf)
+        a, b = np.unravel_index(int(np.argmax(S)), S.shape)
+        return float(S[a, b]), np.array([self.q1[a], self.q2[b]])
+
+    def cause_counts(self) -> dict[str, int]:
+        """Number of cells per cause, by name (:data:`CAUSE_NAMES`)."""
+        return {name: int(np.count_nonzero(self.cause == k)) for k, name in enumerate(CAUSE_NAMES)}
+
+    def _counts(self) -> str:
+        counts = ", ".join(f"{n} {name}" for name, n in self.cause_counts().items() if n)
+        return f"{counts} of {self.S.size} cells"
+
+    def _where(self) -> str:
+        return f"hand target {np.round(self.target.position, 4).tolist()} m"
+
+    def describe_optimum(self) -> str:
+        """One line for a report: the best S and where, or why there is none.
+
+        ``"best S 0.1234 at S1 = -10.0 deg, S2 = 5.0 deg"`` (``"(in collision)"``
+        appended when even the best cell penetrates), or
+        ``"no feasible cell: 120 ik_failed, 30 joint_limit of 150 cells"``. Never NaN.
+        """
+        if not np.isfinite(self.S).any():
+            return f"no feasible cell: {self._counts()}"
+        best, z = self.optimum()
+        j1, j2 = self.joints
+        text = (
+            f"best S {best:.4f} at {j1} = {np.degrees(z[0]):.1f} deg, "
+            f"{j2} = {np.degrees(z[1]):.1f} deg"
+        )
+        return text + (" (in collision)" if best < 0 else "")
 
     def local_maxima(self, min_S: float = 0.0) -> NDArray[np.intp]:
         """Cells ``(K, 2)``, best first, with S >= min_S, >= all 8 neighbours, > one of them."""
@@ -83,16 +117,35 @@ class AMSIPMap(NamedTuple):
         return cells[np.argsort(-S[is_max], kind="stable")]
 
 
+def check_step(step: object) -> float:
+    """A grid step [rad]: a finite number > 0 (call it before any work, e.g. on CLI input).
+
+    Raises:
+        MultipreviewError: not a number, not finite, or <= 0.
+    """
+    if isinstance(step, bool) or not isinstance(step, int | float | np.number):
+        raise MultipreviewError(f"grid step must be a number [rad], got {step!r}")
+    if not (np.isfinite(step) and step > 0):
+        raise MultipreviewError(f"grid step must be finite and > 0 [rad], got {step}")
+    return float(step)
+
+
 def grid_axes(
     chart: RedundancyChart, step: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Grid values of the two redundant joints within their limits, ``step`` [rad] apart."""
     if chart.k != 2:
         raise MultipreviewError(f"maps need 2 redundant joints, the chart has {chart.k}")
-    if not step > 0:
-        raise MultipreviewError(f"grid step must be > 0 [rad], got {step}")
+    step = check_step(step)
     lo = chart.robot.lower[chart.redundant_index]
     hi = chart.robot.upper[chart.redundant_index]
+    cells = np.prod(np.floor((hi - lo) / step) + 1)
+    if cells > MAX_CELLS:
+        raise MultipreviewError(
+            f"grid step {step:.3g} rad ({np.degrees(step):.3g} deg) gives {cells:.3g} cells; "
+            f"the limit is {MAX_CELLS}: take a step >= "
+            f"{np.degrees(np.sqrt(np.prod(hi - lo) / MAX_CELLS)):.3g} deg"
+        )
     return (
         np.arange(lo[0], hi[0] + 1e-12, step),
         np.arange(lo[1], hi[1] + 1e-12, step),

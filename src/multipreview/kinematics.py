@@ -31,6 +31,25 @@ def rank_tolerance(sigma_max: float | NDArray[np.float64]) -> float | NDArray[np
     return RANK_RTOL * np.maximum(1.0, sigma_max)
 
 
+def _float_array(J: ArrayLike, name: str) -> NDArray[np.float64]:
+    """``J`` as a float array, or ShapeError naming it (strings, ragged lists...)."""
+    try:
+        return np.asarray(J, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name} must be an array of numbers, got {J!r:.80}: {exc}") from exc
+
+
+def _finite_matrix(J: ArrayLike, name: str = "J") -> NDArray[np.float64]:
+    """``J`` as a finite float array of at least 2 dimensions, or ShapeError."""
+    A = _float_array(J, name)
+    if A.ndim < 2:
+        raise ShapeError(f"{name} must be a matrix (m, n) or a batch (..., m, n), got {A.shape}")
+    if not np.all(np.isfinite(A)):
+        bad = np.argwhere(~np.isfinite(A))[:3].tolist()
+        raise ShapeError(f"{name} {A.shape} holds NaN or inf, at indices {bad}")
+    return A
+
+
 @dataclass(frozen=True, init=False)
 class TaskSpace:
     """The hand's task space: a selection ``U_m`` of rows of (x, y, z, wx, wy, wz).
@@ -44,8 +63,24 @@ class TaskSpace:
 
     axes: tuple[str, ...]
 
-    def __init__(self, spec: str | Sequence[str]) -> None:
-        names = tuple(spec.replace(",", " ").split()) if isinstance(spec, str) else tuple(spec)
+    def __init__(self, spec: str | Sequence[str] | TaskSpace) -> None:
+        """Parse ``spec``: axis names separated by spaces or commas, or a sequence of them.
+
+        Raises:
+            TaskError: not a string or a sequence of strings, empty, unknown or
+                repeated axes (the message lists the valid ones).
+        """
+        if isinstance(spec, TaskSpace):
+            names: tuple[str, ...] = spec.axes
+        elif isinstance(spec, str):
+            names = tuple(spec.replace(",", " ").split())
+        elif isinstance(spec, Sequence) and all(isinstance(a, str) for a in spec):
+            names = tuple(spec)
+        else:
+            raise TaskError(
+                f"task space must be a string such as 'x y z wy wz' or a sequence of axis "
+                f"names, got {type(spec).__name__} {spec!r}; axes are: {choices(AXES)}"
+            )
         if not names:
             raise TaskError(f"empty task space; choose among {choices(AXES)}")
         unknown = [a for a in names if a not in AXES]
@@ -81,7 +116,12 @@ class TaskSpace:
         return np.eye(6)[self.rows]
 
     def select(self, J: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Apply ``U_m`` to 6-row Jacobians: ``(..., 6, nq) -> (..., m, nq)`` (Eq. 16)."""
+        """Apply ``U_m`` to 6-row Jacobians: ``(..., 6, nq) -> (..., m, nq)`` (Eq. 16).
+
+        Raises:
+            ShapeError: not an array of shape ``(..., 6, nq)``.
+        """
+        J = _float_array(J, "J")
         if J.ndim < 2 or J.shape[-2] != 6:
             raise ShapeError(f"expected Jacobians of shape (..., 6, nq), got {J.shape}")
         return J[..., self.rows, :]
@@ -195,8 +235,8 @@ def null_space(J: ArrayLike) -> NullSpace:
     Raises:
         ShapeError: J is not a finite 2-D array.
     """
-    A = np.asarray(J, dtype=float)
-    if A.ndim != 2 or not np.all(np.isfinite(A)):
+    A = _finite_matrix(J)
+    if A.ndim != 2:
         raise ShapeError(f"expected a finite (m, n) Jacobian, got shape {A.shape}")
     _, s, vt = np.linalg.svd(A, full_matrices=True)
     rank = int(np.sum(s > rank_tolerance(s.max(initial=0.0))))
@@ -208,8 +248,11 @@ def pinv(J: ArrayLike) -> NDArray[np.float64]:
     """Moore-Penrose pseudo-inverse ``J^+`` with the rank tolerance of :func:`rank_tolerance`.
 
     Works on one ``(m, n)`` matrix or a batch ``(..., m, n)``.
+
+    Raises:
+        ShapeError: J is not a finite array of at least 2 dimensions.
     """
-    A = np.asarray(J, dtype=float)
+    A = _finite_matrix(J)
     s_max = np.linalg.norm(A, ord=2, axis=(-2, -1)) if A.size else 0.0
     rcond = RANK_RTOL * np.maximum(1.0, s_max) / np.maximum(s_max, 1e-300)
     return np.asarray(np.linalg.pinv(A, rcond=rcond))
@@ -220,11 +263,18 @@ def damped_pinv(J: ArrayLike, damping: float = 1e-3) -> NDArray[np.float64]:
 
     Args:
         J: ``(m, n)`` or a batch ``(..., m, n)``.
-        damping: lambda, in the units of J's singular values; must be > 0.
+        damping: lambda, in the units of J's singular values; must be finite and > 0.
+
+    Raises:
+        ShapeError: J is not a finite array of at least 2 dimensions, or a bad damping.
     """
-    if not damping > 0.0:
-        raise ShapeError(f"damping must be > 0, got {damping}")
-    A = np.asarray(J, dtype=float)
+    if (
+        isinstance(damping, bool)
+        or not isinstance(damping, int | float | np.floating)
+        or not (np.isfinite(damping) and damping > 0.0)
+    ):
+        raise ShapeError(f"damping must be a finite number > 0, got {damping!r}")
+    A = _finite_matrix(J)
     m = A.shape[-2]
     gram = A @ np.swapaxes(A, -1, -2) + damping**2 * np.eye(m)
     return np.asarray(np.swapaxes(np.linalg.solve(gram, A), -1, -2))

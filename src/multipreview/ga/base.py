@@ -58,18 +58,39 @@ class GAConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.population < 4:
-            raise MultipreviewError(f"population must be >= 4, got {self.population}")
-        if self.ik_iterations < 1 or self.mating_radius <= 0:
-            raise MultipreviewError(
-                f"need ik_iterations >= 1 and mating_radius > 0, got "
-                f"{self.ik_iterations}, {self.mating_radius}"
-            )
-        if self.niche_radius <= 0 or not 0 <= self.immigrants < 1:
-            raise MultipreviewError(
-                f"need niche_radius > 0 and 0 <= immigrants < 1, got "
-                f"{self.niche_radius}, {self.immigrants}"
-            )
+        """Check every field; ints must be ints, floats finite numbers, each in its range.
+
+        Raises:
+            MultipreviewError: the first bad field, named with its valid range.
+        """
+        ints = {"population": (4, 100_000), "ik_iterations": (1, 1000), "seed": (0, None)}
+        for name, (low, high) in ints.items():
+            value = getattr(self, name)
+            valid = f"an int >= {low}" + (f" and <= {high}" if high is not None else "")
+            if isinstance(value, bool) or not isinstance(value, int | np.integer):
+                raise MultipreviewError(
+                    f"GAConfig.{name}: expected {valid}, got {type(value).__name__} {value!r}"
+                )
+            if value < low or (high is not None and value > high):
+                raise MultipreviewError(f"GAConfig.{name}: expected {valid}, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        floats = {
+            "niche_radius": ("> 0", lambda x: x > 0.0),
+            "mating_radius": ("> 0", lambda x: x > 0.0),
+            "immigrants": ("in [0, 1)", lambda x: 0.0 <= x < 1.0),
+        }
+        for name, (valid, ok) in floats.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+                raise MultipreviewError(
+                    f"GAConfig.{name}: need a finite number, {name} {valid}; got "
+                    f"{type(value).__name__} {value!r}"
+                )
+            if not (np.isfinite(value) and ok(float(value))):
+                raise MultipreviewError(
+                    f"GAConfig.{name}: need a finite number, {name} {valid}; got {value!r}"
+                )
+            object.__setattr__(self, name, float(value))
 
 
 class Peak(NamedTuple):
