@@ -105,9 +105,7 @@ def _node_reason(node: ast.AST, parents: dict[ast.AST, ast.AST]) -> str | None:
     if isinstance(node, ast.Call):
         func = node.func
         if isinstance(func, ast.Name) and func.id not in SAFE_XACRO_CALLS:
-            return (
-                f"call of {func.id!r} (allowed: math.*, xacro.arg and {sorted(SAFE_XACRO_CALLS)})"
-            )
+            return f"call of {func.id!r} (allowed: math functions, xacro.arg, {_BUILTINS})"
         if not isinstance(func, ast.Name | ast.Attribute):
             return "call of a computed function"
     return None
@@ -123,11 +121,10 @@ def unsafe_reason(expr: str) -> str | None:
     except SyntaxError:
         return None
     parents = {child: node for node in ast.walk(tree) for child in ast.iter_child_nodes(node)}
-    for node in ast.walk(tree):
-        reason = _node_reason(node, parents)
-        if reason:
-            return reason
-    return None
+    rank = {ast.Name: 0, ast.Call: 2}  # the most specific reason first: a name, a call last
+    reasons = [(rank.get(type(n), 1), _node_reason(n, parents)) for n in ast.walk(tree)]
+    found = sorted(((k, r) for k, r in reasons if r), key=lambda x: x[0])
+    return found[0][1] if found else None
 
 
 @contextlib.contextmanager

@@ -491,6 +491,42 @@ def _check_joints(model: pin.Model, where: str) -> None:
             raise ModelLoadError(f"{where}: joint {name!r} origin is not finite: {placement}")
 
 
+def _check_urdf_limits(root: ET.Element, where: str) -> None:
+    """The ``<limit>`` of each joint: numbers, finite, lower <= upper, velocity >= 0.
+
+    Checked on the XML, before the URDF parser (which names no joint), so that the
+    message names the joint and the attribute.
+    """
+    for joint in root.iter("joint"):
+        limit = joint.find("limit")
+        if limit is None:
+            continue
+        name = joint.attrib.get("name", "?")
+        values: dict[str, float] = {}
+        for key in ("lower", "upper", "velocity", "effort"):
+            if key not in limit.attrib:
+                continue
+            try:
+                values[key] = float(limit.attrib[key])
+            except ValueError:
+                values[key] = math.nan
+            if not math.isfinite(values[key]):
+                raise ModelLoadError(
+                    f"{where}: joint {name!r} <limit {key}>: expected a finite number, "
+                    f"got {limit.attrib[key]!r}"
+                )
+        if values.get("lower", 0.0) > values.get("upper", 0.0):
+            raise ModelLoadError(
+                f"{where}: joint {name!r} limits must have lower < upper, got "
+                f"lower = {values['lower']}, upper = {values['upper']}"
+            )
+        if values.get("velocity", 0.0) < 0.0:
+            raise ModelLoadError(
+                f"{where}: joint {name!r} velocity limit must be finite and > 0, got "
+                f"{values['velocity']}"
+            )
+
+
 def _shape_sizes(geom: object) -> dict[str, float]:
     """The size parameters of a Coal primitive, by name (empty for a mesh)."""
     import coal
@@ -524,9 +560,10 @@ def _build_models(
 ) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
     """Pinocchio model, collision and visual geometry from URDF text; parser output kept."""
     try:
-        ET.fromstring(urdf.encode("utf-8"))
+        root = ET.fromstring(urdf.encode("utf-8"))
     except ET.ParseError as exc:
         raise ModelLoadError(f"{where}: not well-formed URDF: {exc}") from exc
+    _check_urdf_limits(root, where)
     with _captured_stderr() as noise:
         try:
             model = pin.buildModelFromXML(urdf)
