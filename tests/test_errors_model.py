@@ -450,3 +450,24 @@ def test_map_step_too_fine(pa10):
     chart = PA10_PAPER.chart(pa10)
     with pytest.raises(MultipreviewError, match=rf"cells; the limit is {MAX_CELLS}"):
         grid_axes(chart, 1e-5)
+
+
+def test_bad_counts_and_numbers_elsewhere(pa10):
+    with pytest.raises(ShapeError, match="number of configurations must be an int >= 0"):
+        pa10.random_configurations(-1, np.random.default_rng(0))
+    with pytest.raises(ShapeError, match="distances must be numbers"):
+        clamp_distance(["near"])
+    with pytest.raises(ShapeError, match="d_s must be a number"):
+        link_potential(0.1, "0.1")  # type: ignore[arg-type]
+    with pytest.raises(ModelLoadError, match="xacro path must be a str"):
+        expand_xacro(None)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [({"seeds": -1}, "seeds"), ({"seed": 1.5}, "seed")])
+def test_bad_map_seeds(pa10, kwargs, match):
+    from multipreview.distribution import amsip_map
+
+    chart = PA10_PAPER.chart(pa10)
+    ev = make_evaluator(pa10, "x y z wy wz", load_scene("pa10-paper"))
+    with pytest.raises(MultipreviewError, match=f"amsip_map {match} must be an int >= 0"):
+        amsip_map(chart, ev, PA10_PAPER.target(0.0), **kwargs)

@@ -173,7 +173,14 @@ def amsip_map(
         seed: random seed of those starts.
         starts: flood from these configurations only (e.g. one, for the map of one
             branch); overrides the home and the random seeds.
+
+    Raises:
+        MultipreviewError: a bad step (see :func:`check_step`, :data:`MAX_CELLS`), seeds
+            or seed; a chart without two redundant joints.
     """
+    for name, value in (("seeds", seeds), ("seed", seed)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+            raise MultipreviewError(f"amsip_map {name} must be an int >= 0, got {value!r}")
     q1, q2 = grid_axes(chart, step)
     A, B = q1.size, q2.size
     nq = chart.robot.nq

@@ -36,11 +36,18 @@ def clamp_distance(d: ArrayLike) -> NDArray[np.float64]:
     ``+inf`` (no shape) is kept; the result is never NaN and never below
     ``-MAX_PENETRATION``.
     """
-    arr = np.asarray(d, dtype=float)
+    try:
+        arr = np.asarray(d, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"distances must be numbers [m], got {d!r:.80}: {exc}") from exc
     return np.asarray(np.where(np.isnan(arr), -MAX_PENETRATION, np.maximum(arr, -MAX_PENETRATION)))
 
 
 def _check_safety_distance(safety_distance: float) -> float:
+    if isinstance(safety_distance, bool) or not isinstance(
+        safety_distance, int | float | np.number
+    ):
+        raise ShapeError(f"safety distance d_s must be a number [m], got {safety_distance!r}")
     value = float(safety_distance)
     if not (np.isfinite(value) and value > 0.0):
         raise ShapeError(f"safety distance d_s must be > 0 and finite [m], got {safety_distance}")

@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from multipreview._arrays import as_batch, as_vector, readonly
 from multipreview._xacro_safety import trusted_expansion, untrusted_expansion
-from multipreview.errors import FrameError, ModelLoadError, choices
+from multipreview.errors import FrameError, ModelLoadError, ShapeError, choices
 
 XACRO_NS = "http://www.ros.org/wiki/xacro"
 _HERE = Path(__file__).resolve().parent
@@ -242,6 +242,8 @@ def expand_xacro(path: str | os.PathLike[str], *, trusted: bool = False, **args:
     """
     import xacro  # imported here: it is slow to import and only this function needs it
 
+    if not isinstance(path, str | os.PathLike):
+        raise ModelLoadError(f"xacro path must be a str or os.PathLike, got {path!r}")
     path = Path(path)
     if not path.is_file():
         raise ModelLoadError(f"xacro file not found: {path}")
@@ -406,7 +408,13 @@ class Robot:
         return np.all((self.lower <= Q) & (self.upper >= Q), axis=1)
 
     def random_configurations(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
-        """``n`` configurations drawn uniformly within the joint limits: ``(n, nq)``."""
+        """``n`` configurations drawn uniformly within the joint limits: ``(n, nq)``.
+
+        Raises:
+            ShapeError: ``n`` is not an int >= 0.
+        """
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+            raise ShapeError(f"number of configurations must be an int >= 0, got {n!r}")
         return rng.uniform(self.lower, self.upper, size=(n, self.nq))
 
     def neutral(self) -> NDArray[np.float64]:
