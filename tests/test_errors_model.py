@@ -35,7 +35,7 @@ from multipreview.potential import (
     potential_factor,
 )
 from multipreview.robot import data_dir, expand_xacro, robot_from_urdf
-from multipreview.scene import load_scene
+from multipreview.scene import load_scene, scene_from_text
 
 URDF_DIR = data_dir("urdf")
 
@@ -471,3 +471,12 @@ def test_bad_map_seeds(pa10, kwargs, match):
     ev = make_evaluator(pa10, "x y z wy wz", load_scene("pa10-paper"))
     with pytest.raises(MultipreviewError, match=f"amsip_map {match} must be an int >= 0"):
         amsip_map(chart, ev, PA10_PAPER.target(0.0), **kwargs)
+
+
+def test_scene_from_text():
+    text = (data_dir("scenes") / "pa10-paper.toml").read_text()
+    assert scene_from_text(text, "run.npz:scene").shape("overhang").kind == "box"
+    with pytest.raises(SceneError, match=r"run\.npz:scene: not valid TOML"):
+        scene_from_text(text + "\n[[", "run.npz:scene")
+    with pytest.raises(SceneError, match="scene text must be a str"):
+        scene_from_text(b"x")  # type: ignore[arg-type]

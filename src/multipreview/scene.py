@@ -27,6 +27,7 @@ angles finite; colours four numbers in [0, 1]; the file is UTF-8 TOML.
 from __future__ import annotations
 
 import os
+import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -293,3 +294,23 @@ def load_scene(spec: str | os.PathLike[str]) -> Scene:
         )
     data, path = read_toml(spec, builtin_scenes(), "scene", SceneError)
     return parse_scene(data, path)
+
+
+def scene_from_text(text: str, source: str | os.PathLike[str] = "<scene text>") -> Scene:
+    """Build a scene from TOML text, e.g. the scene text embedded in a run file.
+
+    Args:
+        text: the TOML text.
+        source: the file it stands for: names it in messages; a mesh's ``file`` is
+            relative to its folder.
+
+    Raises:
+        SceneError: not a string, bad TOML, or an invalid field.
+    """
+    if not isinstance(text, str):
+        raise SceneError(f"{source}: scene text must be a str, got {type(text).__name__}")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{source}: not valid TOML: {exc}") from exc
+    return parse_scene(data, Path(source))
