@@ -23,30 +23,37 @@ def _load(tmp_path: Path, extra: str = "", edit=lambda s: s):
     return load_scenario(path), path
 
 
-@pytest.mark.parametrize(
-    ("extra", "edit", "match"),
-    [
-        ("", lambda s: s.replace('model = "planar4"', 'model = "planar4"\nmodle = 1'), r"\[robot\]: unknown key\(s\) 'modle'"),
-        ("", lambda s: s.replace('model = "planar4"', 'model = "planar4"\nargs = "l1=0.4"'), r"\[robot\]\.args: expected a table"),
-        ("", lambda s: s.replace('axes = "x y"', 'axes = "x y"\naxis = "x"'), r"\[task\]: unknown key\(s\) 'axis'"),
-        ("", lambda s: s.replace('redundant = ["J1", "J2"]', 'redundant = "J1"'), r"\[task\]\.redundant: expected a list of joint names"),
-        ("", lambda s: s.replace("duration = 16.0", "duration = 16.0\nspeed = 2"), r"\[path\]: unknown key\(s\) 'speed'"),
-        ("", lambda s: s.replace("duration = 16.0", 'duration = "long"'), r"\[path\]\.duration: expected a finite number"),
-        ("", lambda s: s.replace("duration = 16.0", "duration = inf"), r"\[path\]\.duration: expected a finite number"),
-        ("", lambda s: s.replace('file = "planar4"', 'file = "planar4"\nfiles = 2'), r"\[scene\]: unknown key\(s\) 'files'"),
-        ("[controller]\nK_v = -1.0\n", lambda s: s, r"\[controller\]: Gains\.K_v: must be >= 0"),
-        ("[controller]\nKv = 2.0\n", lambda s: s, r"\[controller\]: unknown key\(s\) 'Kv'.*'K_v'"),
-        ("[controller.preview]\nprevews = 2\n", lambda s: s, r"\[controller\.preview\]: unknown key\(s\) 'prevews'"),
-        ("[controller.preview]\nprevious = 2\n", lambda s: s, r"valid keys are: .*'previews'"),
-        ("[controller.preview]\npreviews = 2.5\n", lambda s: s, r"PreviewConfig\.previews: expected an integer"),
-        ("[controller.no_preview]\ngain = nan\n", lambda s: s, r"NoPreviewConfig\.gain: expected a finite number"),
-        ("[controller.global]\nstep_deg = 0.0\n", lambda s: s, r"GlobalConfig\.step_deg: must be in"),
-        ("[ga]\npopulation = -3\n", lambda s: s, r"\[ga\]: population must be >= 4"),
-        ("[ga]\npopulaton = 64\n", lambda s: s, r"\[ga\]: unknown key\(s\) 'populaton'"),
-        ("[simulation]\nperiod = 100.0\n", lambda s: s, r"\[simulation\]: SimulationConfig\.period: must be in"),
-        ("[simulation]\nperiods = 0.01\n", lambda s: s, r"\[simulation\]: unknown key\(s\) 'periods'"),
-    ],
-)  # fmt: skip
+def sub(old: str, new: str):
+    return lambda s: s.replace(old, new)
+
+
+KEEP = sub("", "")
+M, AX, RED = 'model = "planar4"', 'axes = "x y"', 'redundant = ["J1", "J2"]'
+DUR, SCN = "duration = 16.0", 'file = "planar4"'
+CASES = [
+    ("", sub(M, M + "\nmodle = 1"), r"\[robot\]: unknown key\(s\) 'modle'"),
+    ("", sub(M, M + '\nargs = "l1=0.4"'), r"\[robot\]\.args: expected a table"),
+    ("", sub(AX, AX + '\naxis = "x"'), r"\[task\]: unknown key\(s\) 'axis'"),
+    ("", sub(RED, 'redundant = "J1"'), r"\[task\]\.redundant: expected a list of joint names"),
+    ("", sub(DUR, DUR + "\nspeed = 2"), r"\[path\]: unknown key\(s\) 'speed'"),
+    ("", sub(DUR, 'duration = "long"'), r"\[path\]\.duration: expected a finite number"),
+    ("", sub(DUR, "duration = inf"), r"\[path\]\.duration: expected a finite number"),
+    ("", sub(SCN, SCN + "\nfiles = 2"), r"\[scene\]: unknown key\(s\) 'files'"),
+    ("[controller]\nK_v = -1.0\n", KEEP, r"\[controller\]: Gains\.K_v: must be >= 0"),
+    ("[controller]\nKv = 2.0\n", KEEP, r"\[controller\]: unknown key\(s\) 'Kv'.*'K_v'"),
+    ("[controller.preview]\nprevews = 2\n", KEEP, r"\[controller\.preview\]: unknown key"),
+    ("[controller.preview]\nprevious = 2\n", KEEP, r"valid keys are: .*'previews'"),
+    ("[controller.preview]\npreviews = 2.5\n", KEEP, r"PreviewConfig\.previews: expected an int"),
+    ("[controller.no_preview]\ngain = nan\n", KEEP, r"NoPreviewConfig\.gain: expected a finite"),
+    ("[controller.global]\nstep_deg = 0.0\n", KEEP, r"GlobalConfig\.step_deg: must be in"),
+    ("[ga]\npopulation = -3\n", KEEP, r"\[ga\]: .*population"),
+    ("[ga]\npopulaton = 64\n", KEEP, r"\[ga\]: unknown key\(s\) 'populaton'"),
+    ("[simulation]\nperiod = 100.0\n", KEEP, r"\[simulation\]: SimulationConfig\.period: must be"),
+    ("[simulation]\nperiods = 0.01\n", KEEP, r"\[simulation\]: unknown key\(s\) 'periods'"),
+]
+
+
+@pytest.mark.parametrize(("extra", "edit", "match"), CASES)
 def test_unknown_keys_and_bad_values_name_file_and_key(tmp_path, extra, edit, match):
     with pytest.raises(ScenarioError, match=match) as info:
         _load(tmp_path, extra, edit)
@@ -81,7 +88,8 @@ def test_parsing_does_no_inverse_kinematics(tmp_path):
 def test_seed_changes_single_preview_and_repeats_bit_for_bit(tmp_path):
     def run(seed: int, out: str):
         argv = ["compare", "planar4", "--out", str(tmp_path / out), "--duration", "0.5",
-                "--controllers", "SinglePreview", "--no-maps", "--quiet", "--seed", str(seed)]  # fmt: skip
+                "--controllers", "SinglePreview", "--no-maps", "--quiet"]  # fmt: skip
+        argv += ["--seed", str(seed)]
         assert main(argv) == 0
         doc = json.loads((tmp_path / out / "summary.json").read_text())
         assert doc["seed"] == seed

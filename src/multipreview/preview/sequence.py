@@ -70,5 +70,7 @@ def select_sequence(stage_S: Sequence[Sequence[float]], transition: Transition) 
         )
         for seq in ranked:
             if all(ok(k, seq[k - 1] if k else -1, j) for k, j in enumerate(seq)):
-                return SequenceChoice(tuple(seq), float(sum(stage_S[k][j] for k, j in enumerate(seq))))
+                return SequenceChoice(
+                    tuple(seq), float(sum(stage_S[k][j] for k, j in enumerate(seq)))
+                )
     return SequenceChoice((), float("-inf"))

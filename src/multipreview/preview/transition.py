@@ -88,7 +88,9 @@ def lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
     joints = [data.oMi[i].translation for i in range(1, robot.nq + 1)]
     tips = [data.oMf[f].translation for f in robot.tip_frame_ids]
     seg = np.array([np.linalg.norm(tips[i] - joints[i]) for i in range(robot.nq - 1)])
-    radius = max((float(getattr(s.geometry, "radius", 0.0)) for s in link_shapes(robot)), default=0.0)
+    radius = max(
+        (float(getattr(s.geometry, "radius", 0.0)) for s in link_shapes(robot)), default=0.0
+    )
     tail = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
     return np.asarray(tail + radius)
 
@@ -122,14 +124,28 @@ class TransitionCheck:
         """Every joint within its speed limit over ``dt`` [s] (all joints: IK branches)."""
         return bool(np.all(np.abs(q_b - q_a) <= self.vmax * dt + 1e-12))
 
-    def times(self, f: NDArray[np.float64], q_a: NDArray[np.float64], q_b: NDArray[np.float64], t_a: float, t_b: float) -> NDArray[np.float64]:
+    def times(
+        self,
+        f: NDArray[np.float64],
+        q_a: NDArray[np.float64],
+        q_b: NDArray[np.float64],
+        t_a: float,
+        t_b: float,
+    ) -> NDArray[np.float64]:
         """When the arm is at fraction ``f`` of the move (module docstring) [s]."""
         T_v = float(np.max(np.abs(q_b - q_a) / self.vmax))
         with np.errstate(divide="ignore"):
             expo = -np.log1p(-np.minimum(f, 1.0)) / max(self.K_v, 1e-9)
         return np.asarray(t_a + np.minimum(t_b - t_a, np.maximum(expo, f * T_v)))
 
-    def _solve(self, f: NDArray[np.float64], q_a: NDArray[np.float64], q_b: NDArray[np.float64], t_a: float, t_b: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def _solve(
+        self,
+        f: NDArray[np.float64],
+        q_a: NDArray[np.float64],
+        q_b: NDArray[np.float64],
+        t_a: float,
+        t_b: float,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Configurations and min link distances at fractions ``f`` (-inf: infeasible)."""
         red = self.field.redundant_index
         Q0 = q_a + f[:, None] * (q_b - q_a)
@@ -145,7 +161,9 @@ class TransitionCheck:
         self.rows += f.size
         return sol.Q, d
 
-    def check(self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float) -> MoveCheck:
+    def check(
+        self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float
+    ) -> MoveCheck:
         """Check the move ``q_a`` at ``t_a`` -> ``q_b`` at ``t_b`` (both solved configurations)."""
         rows0 = self.rows
         if not self.reachable(q_a, q_b, t_b - t_a):
@@ -171,6 +189,8 @@ class TransitionCheck:
             f = np.concatenate([f, mid])[order]
             Q, d = np.concatenate([Q, Qm])[order], np.concatenate([d, dm])[order]
 
-    def safe(self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float) -> bool:
+    def safe(
+        self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float
+    ) -> bool:
         """:meth:`check`'s verdict alone."""
         return self.check(q_a, t_a, q_b, t_b).safe
