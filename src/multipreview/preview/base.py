@@ -2,15 +2,24 @@
 
 Every controller chooses a reference ``q_ref`` for the redundant joints; the base
 class turns it into joint velocities with the Preview Control Equation read with
-weights (formulation Sec. 5)::
+weights (formulation Sec. 5), plus a safety term (a documented departure)::
 
-    dq_d = J_n^+ dr_nd + (I - J_n^+ J_n) K_v E (q_ref - q)        (Eq. 27-28)
+    dq_d  = J_n^+ dr_nd + (I - J_n^+ J_n) E v                     (Eq. 27-28)
     dr_nd = dr_d + K_p (r_d - r)                                 (hand servo)
+    v_z   = K_v (z_ref - z) + lambda c,   c = P_zz g             (safety term)
+    lambda = max(0, (-K_s (Phi - Phi_m) - c . K_v (z_ref - z)) / |c|^2)
 
-where ``J_n`` is the task-selected hand Jacobian (world-aligned rows ``U_m``),
-``E`` keeps the redundant joints' rows and zeroes the others (Eq. 28), and the
-hand error ``r_d - r`` is the task residual of :mod:`multipreview.chart`
-(position, and the rotation vector of ``R R_d^T`` in the selected rows).
+``J_n`` is the task-selected hand Jacobian (world-aligned rows ``U_m``), ``E``
+keeps the redundant joints' rows (Eq. 28), ``z`` the redundant joints, ``P_zz``
+their block of the null-space projector ``P = I - J_n^+ J_n``, and ``g = dPhi/dz``
+the gradient of the potential along the chart (the hand held on its target;
+central differences). Null-space motion changes Phi at ``dPhi/dt = c . v_z``, so
+the term is the least change of the attraction that keeps
+``dPhi/dt >= -K_s (Phi - Phi_m)``: a control-barrier condition that never lets the
+potential fall below ``Phi_m``, the potential at ``margin * d_s``, faster than at
+rate ``K_s``, and pushes the links back out below it. Eq. 27 alone only attracts,
+and lets S slide to 0 between peaks; with the term, the safety monitor is the last
+line of defence, not what ends runs. It acts only inside ``d_s`` (Phi < 0).
 """
 
 from __future__ import annotations
@@ -38,15 +47,28 @@ class Gains:
     Attributes:
         K_p: hand servo gain [1/s].
         K_v: null-space gain towards q_ref [1/s].
+        K_s: rate of the safety term's barrier on the potential [1/s] (0: off, Eq. 27).
+        margin: the barrier's distance as a fraction of d_s (Phi_m is Phi there).
+        h: central-difference step of the potential's gradient [rad].
     """
 
     K_p: float = 20.0
     K_v: float = 2.0
+    K_s: float = 5.0
+    margin: float = 0.3
+    h: float = 1e-3
 
     def __post_init__(self) -> None:
         check_fields(self)
         require(self.K_p > 0, self, "K_p", "> 0 [1/s]", self.K_p)
         require(self.K_v >= 0, self, "K_v", ">= 0 [1/s]", self.K_v)
+        require(self.K_s >= 0, self, "K_s", ">= 0 [1/s]", self.K_s)
+        require(0 <= self.margin < 1, self, "margin", "in [0, 1)", self.margin)
+        require(0 < self.h < 0.1, self, "h", "in (0, 0.1) [rad]", self.h)
+
+    def barrier_potential(self) -> float:
+        """Phi_m: the potential at ``margin * d_s`` (formulation Sec. 3)."""
+        return -1000.0 * (1.0 - self.margin) ** 2
 
 
 class ControlState(NamedTuple):
@@ -163,8 +185,46 @@ class Controller(ABC):
         Jp = pinv(Jn)
         P = np.eye(self.robot.nq) - Jp @ Jn
         dq_task = Jp @ self.hand_velocity(state)
-        dq_null = P @ (self.gains.K_v * self.E * (out.q_ref - state.conf.q))
-        out.dq_task, out.dq_null = dq_task, dq_null
+        v = self.gains.K_v * self.E * (out.q_ref - state.conf.q)
+        out.dq_task, out.dq_null = dq_task, P @ self.safety(state, v, P)
+        return out
+
+    def potential_gradient(self, state: ControlState, phi: float) -> NDArray[np.float64]:
+        """``dPhi/dz`` along the chart at the current target (central differences).
+
+        Args:
+            state: the current state.
+            phi: Phi at the current configuration (used where a solve fails).
+        """
+        q = np.asarray(state.conf.q)
+        red, h = self.field.redundant_index, self.gains.h
+        k = red.size
+        Z = np.concatenate([q[red] + h * np.eye(k), q[red] - h * np.eye(k)])
+        sol = self.field.configurations(Z, self.path.target(state.t), np.repeat(q[None], 2 * k, 0))
+        pot = self.field.evaluator.evaluate(sol.Q).potential
+        pot[~sol.converged] = phi  # no gradient across a failed solve
+        return np.asarray((pot[:k] - pot[k:]) / (2 * h))
+
+    def safety(
+        self, state: ControlState, v: NDArray[np.float64], P: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The safety term: ``v`` changed least so that the barrier condition holds (module doc)."""
+        if self.gains.K_s == 0:
+            return v
+        phi = float(self.field.evaluator.evaluate(state.conf.q).potential[0])
+        if phi >= 0:
+            return v
+        g = self.potential_gradient(state, phi)
+        red = self.field.redundant_index
+        c = P[np.ix_(red, red)] @ g
+        cc = float(c @ c)
+        if cc < 1e-12:
+            return v
+        lam = (-self.gains.K_s * (phi - self.gains.barrier_potential()) - float(c @ v[red])) / cc
+        if lam <= 0:
+            return v
+        out = v.copy()
+        out[red] += lam * c
         return out
 
 

@@ -14,17 +14,18 @@ null-space motion can follow.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
 from multipreview.config import check_fields, require
 from multipreview.distribution import AMSIPMap, amsip_map
 from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
+from multipreview.kernels.planning import dp_step
 from multipreview.path import HandPath
 from multipreview.preview.base import (
     Controller,
@@ -68,6 +69,8 @@ class GlobalPlan(NamedTuple):
         value: the sum of S (the DP optimum).
         maps: the stage maps.
         window: ``(2,)`` reachable cells per stage along each redundant joint.
+        complete: the plan reaches the end of the path (else the scene is infeasible
+            for this branch from this start, on this grid).
     """
 
     times: NDArray[np.float64]
@@ -78,13 +81,7 @@ class GlobalPlan(NamedTuple):
     value: float
     maps: list[AMSIPMap]
     window: NDArray[np.intp]
-
-
-def _box_max(V: NDArray[np.float64], wa: int, wb: int) -> NDArray[np.float64]:
-    """Max of V over the box of half-widths (wa, wb) around each cell (-inf outside)."""
-    P = np.pad(V, ((wa, wa), (wb, wb)), constant_values=-np.inf)
-    M = sliding_window_view(P, 2 * wa + 1, axis=0).max(axis=-1)
-    return np.asarray(sliding_window_view(M, 2 * wb + 1, axis=1).max(axis=-1))
+    complete: bool
 
 
 def branch_maps(
@@ -113,6 +110,33 @@ def branch_maps(
     return maps
 
 
+class PlanInfeasible(MultipreviewError):
+    """The arm's branch has no safe cell at the start: there is no global plan at all."""
+
+
+def _start_values(m0: AMSIPMap, z0: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Stage 0: only the arm's own cell, valued at its S (-inf elsewhere)."""
+    a0 = int(np.argmin(np.abs(m0.q1 - z0[0])))
+    b0 = int(np.argmin(np.abs(m0.q2 - z0[1])))
+    V = np.full(m0.S.shape, -np.inf)
+    if m0.S[a0, b0] > 0:
+        V[a0, b0] = m0.S[a0, b0]
+    return V
+
+
+def _backtrack(
+    values: list[NDArray[np.float64]], backs: list[NDArray[np.intp]]
+) -> NDArray[np.intp]:
+    """``(K, 2)`` the chosen cells, from the best last one through the back pointers."""
+    V = values[-1]
+    last = np.unravel_index(int(np.argmax(V)), V.shape)
+    cells = [(int(last[0]), int(last[1]))]
+    for back in reversed(backs):
+        a, b = cells[-1]
+        cells.append((int(back[a, b, 0]), int(back[a, b, 1])))
+    return np.array(cells[::-1], dtype=np.intp)
+
+
 def plan_global(
     field: ChartField,
     path: HandPath,
@@ -121,7 +145,12 @@ def plan_global(
     step: float = np.radians(2.0),
     maps: list[AMSIPMap] | None = None,
 ) -> GlobalPlan:
-    """Dynamic programming over stage maps: the reachable grid sequence of largest sum of S.
+    """Dynamic programming over stage maps: the safe reachable grid sequence of largest sum of S.
+
+    Stage cells must be safe (S > 0), and so must every move between consecutive
+    stages: within the speed limit, and through safe cells of both stages' maps
+    (:func:`multipreview.kernels.planning.dp_step`). The plan ends early, with
+    ``complete`` False, at the last stage that a safe sequence reaches.
 
     Args:
         field: the chart field.
@@ -132,46 +161,36 @@ def plan_global(
         maps: precomputed stage maps (from :func:`branch_maps`), else computed here.
 
     Raises:
-        MultipreviewError: no sequence of feasible cells exists.
+        PlanInfeasible: the arm's own cell at t = 0 is not safe.
     """
-    times = np.arange(0.0, path.duration + 1e-9, stage)
-    maps = maps or branch_maps(field, path, times, q0, step)
-    chart = field.chart
-    empty = [k for k, m in enumerate(maps) if not np.isfinite(m.S).any()]
-    if empty:  # the branch ends: plan up to the last stage with a feasible cell
-        times, maps = times[: empty[0]], maps[: empty[0]]
-    if len(maps) == 0:
-        raise MultipreviewError("no feasible cell at t = 0 on the arm's branch: no global plan")
-    vmax = chart.robot.velocity_limit[chart.redundant_index]
+    all_times = np.arange(0.0, path.duration + 1e-9, stage)
+    maps = maps or branch_maps(field, path, all_times, q0, step)
+    vmax = field.robot.velocity_limit[field.redundant_index]
     # the speed limit over one stage, plus one cell for snapping to the grid
     window = np.ceil(vmax * stage / step).astype(np.intp) + 1
-    m0 = maps[0]
-    z0 = q0[chart.redundant_index]
-    a0 = int(np.argmin(np.abs(m0.q1 - z0[0])))
-    b0 = int(np.argmin(np.abs(m0.q2 - z0[1])))
-    V = np.full(m0.S.shape, -np.inf)
-    V[a0, b0] = m0.S[a0, b0] if np.isfinite(m0.S[a0, b0]) else 0.0
-    values = [V]
-    for m in maps[1:]:
-        V = m.S + _box_max(V, int(window[0]), int(window[1]))
-        values.append(V)
+    V = _start_values(maps[0], q0[field.redundant_index])
     if not np.isfinite(V).any():
-        raise MultipreviewError("no sequence of feasible cells along the path: no global plan")
-    last = np.unravel_index(int(np.argmax(V)), V.shape)
-    cells: list[tuple[int, int]] = [(int(last[0]), int(last[1]))]
-    for V_prev in reversed(values[:-1]):
-        a, b = cells[-1]
-        wa, wb = int(window[0]), int(window[1])
-        lo_a, lo_b = max(0, a - wa), max(0, b - wb)
-        box = V_prev[lo_a : a + wa + 1, lo_b : b + wb + 1]
-        i, j = np.unravel_index(int(np.argmax(box)), box.shape)
-        cells.append((lo_a + int(i), lo_b + int(j)))
-    cells = cells[::-1]
-    C = np.array(cells, dtype=np.intp)
-    Z = np.array([[m.q1[a], m.q2[b]] for m, (a, b) in zip(maps, cells, strict=True)])
-    Q = np.array([m.Q[a, b] for m, (a, b) in zip(maps, cells, strict=True)])
-    S = np.array([m.S[a, b] for m, (a, b) in zip(maps, cells, strict=True)])
-    return GlobalPlan(times, C, Z, Q, S, float(values[-1][cells[-1]]), maps, window)
+        raise PlanInfeasible("the arm's own cell at t = 0 is not safe (S <= 0): no global plan")
+    values, backs = [V], []
+    for m_prev, m in itertools.pairwise(maps):
+        V_next = np.empty_like(V)
+        back = np.empty((*V.shape, 2), dtype=np.intp)
+        dp_step(V, m.S, m_prev.S > 0, m.S > 0, int(window[0]), int(window[1]), V_next, back)
+        if not np.isfinite(V_next).any():
+            break
+        V = V_next
+        values.append(V)
+        backs.append(back)
+    cells = _backtrack(values, backs)
+    K = len(values)
+    used = maps[:K]
+    Z = np.array([[m.q1[a], m.q2[b]] for m, (a, b) in zip(used, cells, strict=True)])
+    Q = np.array([m.Q[a, b] for m, (a, b) in zip(used, cells, strict=True)])
+    S = np.array([m.S[a, b] for m, (a, b) in zip(used, cells, strict=True)])
+    return GlobalPlan(
+        all_times[:K], cells, Z, Q, S, float(values[-1][tuple(cells[-1])]), used, window,
+        K == len(all_times),
+    )  # fmt: skip
 
 
 class GlobalReference(Controller):
@@ -217,8 +236,8 @@ class GlobalReference(Controller):
         if state.t > self.plan.times[-1] + 1e-9 and state.t < self.path.duration:
             return ControlOutput(
                 q.copy(),
-                stop=f"the global plan ends at t = {self.plan.times[-1]:.2f} s: no feasible cell "
-                "on the arm's branch after it",
+                stop=f"infeasible: the global plan ends at t = {self.plan.times[-1]:.2f} s; no "
+                "safe cell reached by a safe move on the arm's branch after it",
             )  # fmt: skip
         tt = min(state.t + self.config.lead, float(self.plan.times[-1]))
         z = np.array([np.interp(tt, self.plan.times, self.plan.Z[:, k]) for k in range(2)])

@@ -1,18 +1,34 @@
-"""Single and multi preview (paper Sec. 4-5, Fig. 3; formulation Sec. 5)."""
+"""Single and multi preview (paper Sec. 4-5, Fig. 3; formulation Sec. 5).
+
+Each control period:
+
+1. every imaginary manipulator (a living GA population at ``t + i T``) evolves
+   towards its moving target;
+2. each future time gets its candidates: the local optimum of the arm's own basin
+   (climbed from the last one), then the GA's peaks, all with S > 0, one per arm
+   *shape* (link-tip positions), not per joint vector;
+3. the sequence selection of Fig. 3 (:mod:`.sequence`) picks the best safe
+   sequence, each move checked along the motion the arm will make
+   (:mod:`.transition`); a move to another basin that fails in a straight line is
+   tried through one waypoint of the living population (basin switching);
+4. the reference ``q_ref`` is the first member of the chosen sequence (``blend =
+   "first"``, Fig. 3's narrative) or the weighted mean of its members (``"mean"``,
+   Eq. 27 with weights), the mean used only where it is itself safe to reach.
+"""
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.chart import IKStatus
 from multipreview.config import check_fields, require
 from multipreview.field import ChartField
 from multipreview.ga import GAConfig, GeneticAlgorithm, Peak
+from multipreview.kinematics import Configuration
 from multipreview.path import HandPath
 from multipreview.preview.base import (
     Controller,
@@ -21,6 +37,11 @@ from multipreview.preview.base import (
     ControlState,
     Gains,
 )
+from multipreview.preview.sequence import SequenceChoice, select_sequence
+from multipreview.preview.transition import TransitionCheck, TransitionConfig
+
+#: Reference blends: the first member of the chosen sequence, or the weighted mean.
+BLENDS = ("first", "mean")
 
 
 @dataclass(frozen=True)
@@ -30,11 +51,18 @@ class PreviewConfig:
     Attributes:
         previews: p, the number of future times (paper: 3; SinglePreview: 1).
         interval: T, the preview interval [s] (paper: 3 s).
-        weights: w_i of Eq. 27, summing to 1 (default 1/p).
+        weights: w_i of Eq. 27, summing to 1 (default 1/p; used by ``blend = "mean"``).
         generations: GA generations per control period ("1-step GA": 1).
-        candidates: peaks per future time entering the sequence selection.
+        candidates: candidates per future time entering the sequence selection.
         reevaluate_every: re-evaluate the living populations every this many periods
             (in between, children only; see :meth:`GeneticAlgorithm.step`).
+        blend: ``"first"`` or ``"mean"`` (see the module docstring).
+        shape_tolerance: candidates whose link tips all lie within this of a better
+            one's are the same arm shape [m].
+        waypoints: waypoints of the living population tried for a basin switch
+            (0: straight moves only).
+        max_step_deg: transition check, first spacing [deg] (:class:`TransitionConfig`).
+        min_step_deg: transition check, finest spacing [deg].
     """
 
     previews: int = 3
@@ -43,6 +71,11 @@ class PreviewConfig:
     generations: int = 1
     candidates: int = 6
     reevaluate_every: int = 10
+    blend: str = "first"
+    shape_tolerance: float = 0.02
+    waypoints: int = 4
+    max_step_deg: float = 5.0
+    min_step_deg: float = 0.25
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -51,6 +84,12 @@ class PreviewConfig:
         require(self.generations >= 0, self, "generations", ">= 0", self.generations)
         require(self.candidates >= 1, self, "candidates", ">= 1", self.candidates)
         require(self.reevaluate_every >= 1, self, "reevaluate_every", ">= 1", self.reevaluate_every)
+        require(self.blend in BLENDS, self, "blend", f"one of {BLENDS}", self.blend)
+        require(
+            self.shape_tolerance >= 0, self, "shape_tolerance", ">= 0 [m]", self.shape_tolerance
+        )
+        require(self.waypoints >= 0, self, "waypoints", ">= 0", self.waypoints)
+        self.transition_config()  # validates the check's resolution
         if self.weights is not None:
             w = np.asarray(self.weights, dtype=float)
             ok = w.shape == (self.previews,) and np.all(w >= 0) and abs(w.sum() - 1.0) <= 1e-9
@@ -68,33 +107,47 @@ class PreviewConfig:
             return np.full(self.previews, 1.0 / self.previews)
         return np.asarray(self.weights, dtype=float)
 
+    def transition_config(self) -> TransitionConfig:
+        """The transition check's resolution."""
+        return TransitionConfig(self.max_step_deg, self.min_step_deg)
+
+
+class Stage(NamedTuple):
+    """The candidates at one future time.
+
+    Attributes:
+        t: the future time [s].
+        candidates: the arm's own basin first (when it has S > 0), then GA peaks.
+        own: whether ``candidates[0]`` is the arm's own basin.
+    """
+
+    t: float
+    candidates: list[Peak]
+    own: bool
+
+
+def unique_shapes(confs: list[Configuration], tolerance: float) -> list[int]:
+    """Indices of the first configuration of each distinct arm shape.
+
+    Two configurations have one shape when all their link tips lie within
+    ``tolerance`` [m] of each other (joint-space copies: aligned axes, 2 pi turns).
+    """
+    kept: list[int] = []
+    tips = [c.tip_positions() for c in confs]
+    for i, p in enumerate(tips):
+        if all(np.max(np.linalg.norm(p - tips[j], axis=1)) > tolerance for j in kept):
+            kept.append(i)
+    return kept
+
 
 class MultiPreview(Controller):
     """p imaginary manipulators at t + i T (i = 1..p), each a living GA population.
 
-    Every control period each GA evolves ``generations`` generations towards its
-    moving target r_d(t + i T). The sequence selection of Fig. 3 then runs over
-    their peaks: a sequence ``q(t) -> x_1 -> ... -> x_p`` is *reachable* when each
-    step moves every joint by at most its speed limit times T, and *safe* when
-    every member has S > 0; the best reachable safe sequence (largest sum of S)
-    gives ``q_ref = sum_i w_i x_i`` (Eq. 27 with weights). With none, the hand is
-    stopped and the reason reported.
-
-    Candidates per future time: the GA's peaks, and the local optimum of the arm's
-    own basin there (climbed from the last one, from q(t) at the start), so that
-    staying in the current basin is always among the sequences, as S_0's
-    continuation is in Fig. 3.
-
-    Two departures from the formulation's reachability, both for the same reason
-    (the arm moves towards the members in a straight line of the redundant joints):
-
-    - the speed limit is checked on *all* joints: a peak on another
-      inverse-kinematics branch (elbow or wrist flipped) has reachable redundant
-      values but cannot be reached by null-space motion;
-    - the move itself must be safe: S > 0 at 3 points along the straight line in
-      the redundant joints, at the interpolated times. Safe members with a
-      collision between them are not a safe sequence (on the PA10 scene the best
-      peaks lie on both sides of collision regions).
+    See the module docstring for one period's work. Reachability is checked on all
+    joints (a peak on another inverse-kinematics branch cannot be reached by
+    null-space motion) and safety along the modelled motion, not only at the
+    members; the arm's own basin is always a candidate, so that staying is one of
+    the sequences, as S_0's continuation is in Fig. 3.
     """
 
     name = "MultiPreview"
@@ -113,7 +166,7 @@ class MultiPreview(Controller):
             path: the hand path.
             field: the chart field (shared evaluator).
             gains: control gains.
-            config: preview settings (p, T, weights, ...).
+            config: preview settings (p, T, weights, blend, ...).
             ga: GA parameters (seed i is added for the i-th GA).
         """
         super().__init__(path, field, gains)
@@ -127,9 +180,13 @@ class MultiPreview(Controller):
         ]
         self.reach = self.robot.velocity_limit * self.interval
         self._steps = 0
-        #: the GAs' Newton cap, for the transition checks and the own-basin climbs
+        #: the GAs' Newton cap, for the transition checks and the waypoints
         self._field = field.with_iterations(cfg.ik_iterations)
+        self.transitions = TransitionCheck(
+            self._field, path, self.gains.K_v, self.config.transition_config()
+        )
         self._local: list[Peak | None] = [None] * self.previews
+        self._via: dict[int, NDArray[np.float64]] = {}
 
     @classmethod
     def from_settings(
@@ -149,83 +206,115 @@ class MultiPreview(Controller):
         for ga, tf in zip(self.gas, self.future_times(state.t), strict=True):
             ga.solve(self.path.target(float(tf)), fresh=True)
 
-    def transition_safe(
-        self, q_from: NDArray[np.float64], t_from: float, q_to: NDArray[np.float64], t_to: float
-    ) -> bool:
-        """Speed-reachable on every joint, and S > 0 at 3 points of the straight move."""
-        if np.any(np.abs(q_to - q_from) > self.reach * (t_to - t_from) / self.interval + 1e-12):
-            return False
-        red = self.field.redundant_index
-        f = np.array([0.25, 0.5, 0.75])[:, None]
-        Q0 = np.ascontiguousarray(q_from + f * (q_to - q_from))
-        targets = [self.path.target(t_from + x * (t_to - t_from)) for x in f[:, 0]]
-        res = self._field.solve(Q0[:, red], targets, Q0)
-        return bool(np.all(res.status == IKStatus.CONVERGED) and np.all(res.S > 0))
+    def _own_basin(self, i: int, prev: Peak, tf: float) -> Peak:
+        """The local optimum of the arm's own basin at ``t_i*``, climbed from the last one.
 
-    def select(
-        self, t: float, q: NDArray[np.float64], stages: list[list[Peak]]
-    ) -> tuple[list[int], float]:
-        """Fig. 3: the best reachable safe sequence over the stages' peaks.
-
-        The longest safe reachable sequence wins, then the largest sum of S: when no
-        sequence is safe to the last future time, the far previews are advisory and
-        the longest safe prefix is used (the hand stops only when no first member is
-        safe and reachable).
-
-        Returns:
-            The chosen peak index per stage of that prefix (empty if none) and its sum of S.
+        The last one is used if it still continues the previous stage's (within
+        reach on every joint), else the climb starts from the previous stage's.
         """
-        times = self.future_times(t)
-        cache: dict[tuple[int, int, int], bool] = {}
+        ga, target = self.gas[i], self.path.target(tf)
+        last = self._local[i]
+        near = last is not None and bool(np.all(np.abs(last.q - prev.q) <= self.reach))
+        local = ga.climb(last if near and last is not None else prev, target, h=0.02)
+        if not np.isfinite(local.S) and near:  # the last one lost: start from the previous
+            local = ga.climb(prev, target, h=0.02)
+        self._local[i] = local if np.isfinite(local.S) else None
+        return local
 
-        def ok(stage: int, i_from: int, i_to: int) -> bool:
-            key = (stage, i_from, i_to)
-            if key not in cache:
-                a = q if stage == 0 else stages[stage - 1][i_from].q
-                ta = t if stage == 0 else float(times[stage - 1])
-                cache[key] = self.transition_safe(a, ta, stages[stage][i_to].q, float(times[stage]))
-            return cache[key]
+    def stages(self, state: ControlState) -> list[Stage]:
+        """Step the GAs and gather each future time's candidates (own basin first)."""
+        q = np.asarray(state.conf.q)
+        fresh = self._steps % self.config.reevaluate_every == 0
+        self._steps += 1
+        prev = Peak(q[self.field.redundant_index].copy(), q.copy(), -np.inf)  # the arm itself
+        out = []
+        for i, tf in enumerate(self.future_times(state.t)):
+            res = self.gas[i].step(self.path.target(float(tf)), self.config.generations, fresh)
+            local = self._own_basin(i, prev, float(tf))
+            if np.isfinite(local.S):
+                prev = local
+            own = [local] if local.S > 0 else []
+            cands = own + [p for p in res.peaks if p.S > 0]
+            confs = [Configuration(self.robot, c.q) for c in cands]
+            keep = unique_shapes(confs, self.config.shape_tolerance)[: self.config.candidates]
+            out.append(Stage(float(tf), [cands[j] for j in keep], bool(own)))
+        return out
 
-        # longest first, then best first: the first sequence whose moves are all safe
-        # wins, so most transitions are never checked (each check costs chart solves)
-        for depth in range(len(stages), 0, -1):
-            ranked = sorted(
-                itertools.product(*(range(len(s)) for s in stages[:depth])),
-                key=lambda seq: -sum(stages[k][i].S for k, i in enumerate(seq)),
-            )
-            for seq in ranked:
-                if all(stages[k][i].S > 0 for k, i in enumerate(seq)) and all(
-                    ok(k, seq[k - 1] if k else -1, i) for k, i in enumerate(seq)
-                ):
-                    return list(seq), float(sum(stages[k][i].S for k, i in enumerate(seq)))
-        return [], -np.inf
+    def _move_safe(self, state: ControlState, stages: list[Stage], k: int, a: int, b: int) -> bool:
+        """The transition predicate of the selection: stage k-1's candidate a -> stage k's b."""
+        q_b, t_b = stages[k].candidates[b].q, stages[k].t
+        if k == 0:
+            q = np.asarray(state.conf.q)
+            if self.transitions.safe(q, state.t, q_b, t_b):
+                return True
+            via = self._waypoint(state, q_b, t_b)
+            if via is not None:
+                self._via[b] = via
+            return via is not None
+        prev = stages[k - 1]
+        return self.transitions.safe(prev.candidates[a].q, prev.t, q_b, t_b)
+
+    def _waypoint(
+        self, state: ControlState, q_b: NDArray[np.float64], t_b: float
+    ) -> NDArray[np.float64] | None:
+        """Basin switching: a configuration of the living population to pass through.
+
+        The first GA's feasible individuals, nearest first (joint distance q -> w -> q_b
+        in the redundant joints), solved at the halfway time; the first one with both
+        moves safe is returned, or None.
+        """
+        P = self.gas[0].population
+        if self.config.waypoints == 0 or P is None:
+            return None
+        q, red = np.asarray(state.conf.q), self.field.redundant_index
+        t_w = 0.5 * (state.t + t_b)
+        ok = np.flatnonzero(P.S > 0)
+        cost = np.abs(P.Z[ok] - q[red]).sum(axis=1) + np.abs(P.Z[ok] - q_b[red]).sum(axis=1)
+        for i in ok[np.argsort(cost, kind="stable")][: self.config.waypoints]:
+            w = self._field.solve_from(P.Z[i], self.path.target(t_w), P.Q[i])
+            if not w.S[0] > 0:
+                continue
+            q_w = w.Q[0]
+            if self.transitions.safe(q, state.t, q_w, t_w) and self.transitions.safe(
+                q_w, t_w, q_b, t_b
+            ):
+                return np.asarray(q_w)
+        return None
+
+    def select(self, state: ControlState, stages: list[Stage]) -> SequenceChoice:
+        """Fig. 3: the best safe sequence over the stages' candidates."""
+        self._via = {}
+        stage_S = [[c.S for c in s.candidates] for s in stages]
+        return select_sequence(stage_S, lambda k, a, b: self._move_safe(state, stages, k, a, b))
+
+    def blend(
+        self,
+        state: ControlState,
+        chosen: NDArray[np.float64],
+        first_via: NDArray[np.float64] | None,
+    ) -> NDArray[np.float64]:
+        """``q_ref``: the first member (or its waypoint), or the weighted mean where safe."""
+        q, red = np.asarray(state.conf.q), self.field.redundant_index
+        q_ref = q.copy()
+        q_ref[red] = (chosen[0] if first_via is None else first_via)[red]
+        if self.config.blend == "mean" and first_via is None and len(chosen) > 1:
+            w = self.weights[: len(chosen)] / self.weights[: len(chosen)].sum()
+            z = w @ chosen[:, red]
+            t1 = float(self.future_times(state.t)[0])
+            m = self._field.solve_from(z, self.path.target(t1), chosen[0])
+            if m.S[0] > 0 and self.transitions.safe(q, state.t, m.Q[0], t1):
+                q_ref[red] = z
+        return q_ref
 
     def reference(self, state: ControlState) -> ControlOutput:
         """Step the GAs, select the sequence, and form ``q_ref`` (Eq. 27-28)."""
         q = np.asarray(state.conf.q)
-        stages = []
-        fresh = self._steps % self.config.reevaluate_every == 0
-        self._steps += 1
-        red = self.field.redundant_index
-        prev_own = Peak(q[red].copy(), q.copy(), -np.inf)  # the arm itself
-        for i, (ga, tf) in enumerate(zip(self.gas, self.future_times(state.t), strict=True)):
-            target = self.path.target(float(tf))
-            res = ga.step(target, self.config.generations, reevaluate=fresh)
-            # the arm's own basin at t_i*: climbed from the last one if it is still the
-            # continuation of the previous stage's (same branch, within reach), else anew
-            last = self._local[i]
-            near = last is not None and np.all(np.abs(last.q - prev_own.q) <= self.reach)
-            local = ga.climb(last if near and last is not None else prev_own, target, h=0.02)
-            if not np.isfinite(local.S) and near:  # the last one lost: start from the arm's
-                local = ga.climb(prev_own, target, h=0.02)
-            self._local[i] = local if np.isfinite(local.S) else None
-            if np.isfinite(local.S):
-                prev_own = local
-            own = [local] if local.S > 0 else []
-            stages.append(own + [p for p in res.peaks if p.S > 0][: self.config.candidates])
-        seq, _ = self.select(state.t, q, stages)
-        imaginary = np.array([s[0].q if s else np.full_like(q, np.nan) for s in stages])
-        if not seq:
+        stages = self.stages(state)
+        choice = self.select(state, stages)
+        if not choice.found:
+            imaginary = np.array(
+                [s.candidates[0].q if s.candidates else q * np.nan for s in stages]
+            )
             return ControlOutput(
                 q.copy(),
                 imaginary,
@@ -233,16 +322,15 @@ class MultiPreview(Controller):
                 np.full(self.previews, np.nan),
                 stop=f"no safe reachable sequence of imaginary manipulators at t = {state.t:.2f} s",
             )
-        chosen = np.array([stages[i][j].q for i, j in enumerate(seq)])
-        w = self.weights[: len(seq)] / self.weights[: len(seq)].sum()
-        q_ref = q.copy()
-        q_ref[red] = w @ chosen[:, red]
+        seq = list(choice.indices)
+        chosen = np.array([stages[i].candidates[j].q for i, j in enumerate(seq)])
+        q_ref = self.blend(state, chosen, self._via.get(seq[0]))
         pad = self.previews - len(seq)
         return ControlOutput(
             q_ref,
             np.vstack([chosen, np.full((pad, q.size), np.nan)]),
             np.array(seq + [-1] * pad),
-            np.array([stages[i][j].S for i, j in enumerate(seq)] + [np.nan] * pad),
+            np.array([stages[i].candidates[j].S for i, j in enumerate(seq)] + [np.nan] * pad),
         )
 
 

@@ -15,10 +15,12 @@ Safety along the move is certified, not sampled at fixed points. Link points mov
 by at most ``r_j |dq_j|`` when joint j turns by ``dq_j``, ``r_j`` the chain length
 from joint j to the farthest intermediate link tip plus the largest link radius, so
 the minimum link distance d is Lipschitz in q. Between two solved configurations a,
-b of the move, d stays positive if ``d_a + d_b > sum_j r_j |q_b,j - q_a,j|``. The
-check starts from points at most ``max_step`` apart (in the redundant joints, max
-norm) and halves every segment it cannot certify, down to ``min_step``; a segment
-still uncertified there, a chart that fails to converge, or a configuration outside
+b of the move, d stays positive if ``d_a + d_b > sum_j r_j |q_b,j - q_a,j|`` (all
+joints: the chart moves the solved joints too, often much more than the redundant
+ones). The check starts from points at most ``max_step`` apart (straight-line
+interpolation, every joint) and halves every segment it cannot certify, until its
+solved configurations differ by less than ``min_step`` in every joint; a segment
+still uncertified then, a chart that fails to converge, or a configuration outside
 the limits makes the move unsafe. A jump of the chart to another inverse-kinematics
 branch between two points is a large ``|q_b - q_a|`` and is never certified.
 """
@@ -45,8 +47,9 @@ class TransitionConfig:
     """Resolution of the transition check (the ``[controller.preview]`` keys ``check_*``).
 
     Attributes:
-        max_step_deg: largest spacing of the first points along a move [deg].
-        min_step_deg: spacing below which an uncertified segment makes the move unsafe [deg].
+        max_step_deg: largest joint change between the first points along a move [deg].
+        min_step_deg: joint change below which an uncertified segment makes the move
+            unsafe [deg].
     """
 
     max_step_deg: float = 5.0
@@ -138,6 +141,17 @@ class TransitionCheck:
             expo = -np.log1p(-np.minimum(f, 1.0)) / max(self.K_v, 1e-9)
         return np.asarray(t_a + np.minimum(t_b - t_a, np.maximum(expo, f * T_v)))
 
+    def distances_along(
+        self,
+        q_a: NDArray[np.float64],
+        t_a: float,
+        q_b: NDArray[np.float64],
+        t_b: float,
+        f: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """Min link distance [m] at fractions ``f`` of the modelled move (-inf: infeasible)."""
+        return self._solve(np.asarray(f, dtype=float), q_a, q_b, t_a, t_b)[1]
+
     def _solve(
         self,
         f: NDArray[np.float64],
@@ -168,20 +182,19 @@ class TransitionCheck:
         rows0 = self.rows
         if not self.reachable(q_a, q_b, t_b - t_a):
             return MoveCheck(False, False, 0, float("inf"))
-        red = self.field.redundant_index
-        span = float(np.max(np.abs(q_b[red] - q_a[red])))
+        span = float(np.max(np.abs(q_b - q_a)))  # every joint: the chart moves them all
         n = max(1, int(np.ceil(span / np.radians(self.config.max_step_deg))))
         f = np.linspace(0.0, 1.0, n + 1)
         Q, d = self._solve(f, q_a, q_b, t_a, t_b)
-        min_f = np.radians(self.config.min_step_deg) / max(span, 1e-12)
+        finest = np.radians(self.config.min_step_deg)
         while True:
             if not np.all(np.isfinite(d)) or np.any(d <= 0):
                 return MoveCheck(False, True, self.rows - rows0, float(np.min(d)))
-            bound = np.abs(np.diff(Q, axis=0)) @ self.radii
-            bad = np.flatnonzero(d[:-1] + d[1:] <= bound)
+            dQ = np.abs(np.diff(Q, axis=0))
+            bad = np.flatnonzero(d[:-1] + d[1:] <= dQ @ self.radii)
             if bad.size == 0:
                 return MoveCheck(True, True, self.rows - rows0, float(np.min(d)))
-            if np.any(f[bad + 1] - f[bad] < min_f):
+            if np.any(dQ[bad].max(axis=1) < finest):
                 return MoveCheck(False, True, self.rows - rows0, float(np.min(d)))
             mid = 0.5 * (f[bad] + f[bad + 1])
             Qm, dm = self._solve(mid, q_a, q_b, t_a, t_b)

@@ -1,0 +1,1 @@
+"""Compiled kernels (numba): everything compiled lives here."""

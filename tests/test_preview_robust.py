@@ -1,0 +1,184 @@
+"""Robust preview control: transition checks, candidates, blends, the safety term, the plan."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from multipreview.ga import Peak
+from multipreview.kernels.planning import dp_step
+from multipreview.kinematics import Configuration
+from multipreview.preview import (
+    Controller,
+    ControlOutput,
+    ControlState,
+    Gains,
+    GlobalReference,
+    MultiPreview,
+    PreviewConfig,
+)
+from multipreview.preview.global_reference import plan_global
+from multipreview.scenario import load_scenario
+from multipreview.simulation import SimulationConfig, simulate
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def paper():
+    scen = load_scenario("pa10-paper")
+    ctrl = scen.controller("MultiPreview")
+    assert isinstance(ctrl, MultiPreview)
+    q = scen.initial_configuration
+    ctrl.reset(q, 0.0)
+    state = ControlState(0.0, Configuration(scen.robot, q))
+    return scen, ctrl, state, ctrl.stages(state)
+
+
+def three_point_check(ctrl, q_a, t_a, q_b, t_b):
+    """The check before: S > 0 at 3 fixed points of the straight move, linear times."""
+    if not ctrl.transitions.reachable(q_a, q_b, t_b - t_a):
+        return False
+    red = ctrl.field.redundant_index
+    f = np.array([0.25, 0.5, 0.75])[:, None]
+    Q0 = q_a + f * (q_b - q_a)
+    targets = [ctrl.path.target(t_a + x * (t_b - t_a)) for x in f[:, 0]]
+    res = ctrl._field.solve(Q0[:, red], targets, Q0)
+    return bool(np.all(res.S > 0))
+
+
+def moves(scen, ctrl, state, stages):
+    """Reachable moves from the arm to the first GA's living individuals and between stages."""
+    q = np.asarray(state.conf.q)
+    P = ctrl.gas[0].population
+    out = [(q, 0.0, P.Q[i], stages[0].t) for i in np.flatnonzero(P.S > 0)]
+    for s0, s1 in itertools.pairwise(stages):
+        out += [(a.q, s0.t, b.q, s1.t) for a in s0.candidates for b in s1.candidates]
+    return [m for m in out if ctrl.transitions.reachable(m[0], m[2], m[3] - m[1])]
+
+
+def test_certified_check_rejects_a_colliding_move_the_three_point_check_accepts(paper):
+    scen, ctrl, state, stages = paper
+    fractions = np.linspace(0.0, 1.0, 201)
+    found = 0
+    for q_a, t_a, q_b, t_b in moves(scen, ctrl, state, stages):
+        brute = bool(np.all(ctrl.transitions.distances_along(q_a, t_a, q_b, t_b, fractions) > 0))
+        new = ctrl.transitions.safe(q_a, t_a, q_b, t_b)
+        assert brute or not new  # conservative: certified safe => safe at 201 points
+        if three_point_check(ctrl, q_a, t_a, q_b, t_b) and not brute:
+            found += 1
+            assert not new
+    assert found >= 1  # the old check let at least one colliding move through
+
+
+def test_candidates_are_distinct_shapes_with_the_arm_s_basin_first(paper):
+    scen, ctrl, state, stages = paper
+    q = np.asarray(state.conf.q)
+    red = ctrl.field.redundant_index
+    for stage in stages:
+        assert stage.own and stage.candidates[0].S > 0
+        tips = [Configuration(scen.robot, c.q).tip_positions() for c in stage.candidates]
+        for i in range(len(tips)):
+            for j in range(i):
+                assert np.max(np.linalg.norm(tips[i] - tips[j], axis=1)) > 0.02
+    # the own basin at t + T is the climb from the arm itself, within reach
+    own = stages[0].candidates[0]
+    arm = Peak(q[red].copy(), q.copy(), -np.inf)
+    climbed = ctrl.gas[0].climb(arm, ctrl.path.target(stages[0].t), h=0.02)
+    assert np.array_equal(climbed.z, own.z) and climbed.S == own.S
+    assert np.all(np.abs(own.q - q) <= ctrl.reach + 1e-12)
+
+
+def test_first_member_blend_and_mean_blend(paper):
+    _, ctrl, state, _ = paper
+    q = np.asarray(state.conf.q)
+    red = ctrl.field.redundant_index
+    mean = MultiPreview(ctrl.path, ctrl.field, config=PreviewConfig(blend="mean"))
+    Z = q[red] + np.array([[0.0, 0.0], [0.02, 0.01], [0.04, 0.02]])
+    res = ctrl.field.solve_from(Z, ctrl.path.target(3.0), q)
+    assert np.all(res.S > 0)
+    chosen = res.Q
+    assert np.allclose(ctrl.blend(state, chosen, None)[red], chosen[0, red])
+    assert np.allclose(mean.blend(state, chosen, None)[red], chosen[:, red].mean(axis=0))
+    # a waypoint (basin switch) overrides both
+    via = chosen[2]
+    assert np.allclose(mean.blend(state, chosen, via)[red], via[red])
+
+
+class FixedReference(Controller):
+    """Steers the redundant joints to one fixed reference (a blend that lies in collision)."""
+
+    name = "FixedReference"
+
+    def __init__(self, path, field, gains, z_ref):
+        super().__init__(path, field, gains)
+        self.z_ref = z_ref
+
+    def reference(self, state):
+        q_ref = np.array(state.conf.q)
+        q_ref[self.field.redundant_index] = self.z_ref
+        return ControlOutput(q_ref)
+
+
+def test_pulled_towards_a_colliding_reference_the_arm_stays_safe_without_the_monitor():
+    scen = load_scenario("planar4")
+    z_ref = np.radians([60.0, 0.0])  # J1 up: link 2 swings into the post (checked below)
+    cfg = SimulationConfig(duration=3.0)
+    bare = FixedReference(scen.path, scen.field(), Gains(K_s=0.0), z_ref)  # Eq. 27 alone
+    run = simulate(scen, bare, cfg)
+    stops = [e for e in run.events if e["kind"] == "safe_stop"]
+    assert stops and "safety monitor" in stops[0]["reason"]  # the premise: it would collide
+    safe = FixedReference(scen.path, scen.field(), Gains(), z_ref)
+    run = simulate(scen, safe, cfg)
+    assert not [e for e in run.events if e["kind"] == "safe_stop"]
+    assert run.t[-1] == pytest.approx(3.0) and np.all(run.S > 0)
+    d_margin = Gains().margin * scen.scene.safety_distance
+    assert run.distances.min() > 0.5 * d_margin  # held near the barrier, not at contact
+
+
+def test_dp_step_does_not_jump_across_an_unsafe_wall():
+    A = B = 9
+    V = np.full((A, B), -np.inf)
+    V[1, 4], V[7, 4] = 1.0, 5.0  # the better cell lies beyond the wall
+    S = np.ones((A, B))
+    safe = np.ones((A, B), dtype=bool)
+    safe[4, :] = False  # a wall of unsafe cells at row 4
+    V_next, back = np.empty_like(V), np.empty((A, B, 2), dtype=np.intp)
+    dp_step(V, S, safe, safe, 8, 8, V_next, back)
+    assert V_next[2, 4] == 2.0 and tuple(back[2, 4]) == (1, 4)  # not 6.0 from (7, 4)
+    assert V_next[6, 4] == 6.0 and tuple(back[6, 4]) == (7, 4)
+    assert V_next[4, 4] == -np.inf  # unsafe cells are never planned
+    open_wall = np.ones((A, B), dtype=bool)
+    dp_step(V, S, open_wall, open_wall, 8, 8, V_next, back)
+    assert V_next[2, 4] == 6.0  # the same move is taken when nothing is in the way
+
+
+def test_global_reference_calls_a_blocked_scene_infeasible(tmp_path):
+    scene = tmp_path / "blocked.toml"
+    scene.write_text(
+        "safety_distance = 0.08\n"
+        '[[shapes]]\nname = "target"\ntype = "box"\nsize = [0.3, 1.2, 0.2]\n'
+        "xyz = [1.05, 0.0, 0.0]\n"
+        '[[shapes]]\nname = "wall"\ntype = "box"\nsize = [0.7, 0.5, 0.2]\nxyz = [0.85, 0.5, 0.0]\n'
+    )
+    text = (SCENARIOS / "planar4.toml").read_text().replace('file = "planar4"', f'file = "{scene}"')
+    path = tmp_path / "blocked-scenario.toml"
+    path.write_text(text)
+    scen = load_scenario(path)
+    field = scen.field()
+    plan = plan_global(field, scen.path, scen.initial_configuration, 1.0, np.radians(4.0))
+    assert not plan.complete and plan.times[-1] < scen.duration
+    ctrl = scen.controller("GlobalReference")
+    assert isinstance(ctrl, GlobalReference)
+    run = simulate(scen, ctrl)
+    stop = next(e for e in run.events if e["kind"] == "safe_stop")
+    assert stop["reason"].startswith("infeasible")
+    # the shipped scene is feasible
+    planar = load_scenario("planar4")
+    full = plan_global(
+        planar.field(), planar.path, planar.initial_configuration, 1.0, np.radians(4.0)
+    )
+    assert full.complete and np.all(full.S > 0)
