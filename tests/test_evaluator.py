@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from helpers import EXACT_TOL, assert_close
 from multipreview import MultipreviewError, ShapeError, load_robot
-from multipreview.evaluator import _kernels as K
 from multipreview.evaluator import make_evaluator
+from multipreview.kernels import distance as K
 from multipreview.paper import PA10_PAPER
 from multipreview.scene import load_scene, parse_scene
 
@@ -171,7 +171,7 @@ def test_segment_box_against_brute_force(p, half):
     q = np.abs(pts) - h
     sdf = np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(q.max(axis=1), 0)
     brute = sdf.min()
-    got = K._segment_box_sdf(a, b, h, np.empty(8))
+    got = K.segment_box_sdf(a, b, h, np.empty(8))
     step = np.linalg.norm(b - a) / 20000
     assert brute - step <= got <= brute + 1e-12  # exact: never above the sampled minimum
 
@@ -184,7 +184,7 @@ def test_segment_segment_against_brute_force(p, r):
     A = p1 + t[:, None] * (q1 - p1)
     B = p2 + t[:, None] * (q2 - p2)
     brute = np.min(np.linalg.norm(A[:, None] - B[None], axis=2))
-    got = K._segment_segment(p1, q1, p2, q2)
+    got = K.segment_segment(p1, q1, p2, q2)
     assert got <= brute + 1e-12
     assert got >= brute - 2 * (np.linalg.norm(q1 - p1) + np.linalg.norm(q2 - p2)) / 800
 

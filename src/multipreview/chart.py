@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import NamedTuple
 
+import numba
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -394,6 +395,11 @@ def check_chart(
     return ChartReport(sols, svals, cond)
 
 
+def _max_threads() -> int:
+    """The number of numba threads (the most a parallel batch can use)."""
+    return int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+
+
 class FastChart:
     """The same chart compiled: one Newton solve per row, batched (GA and maps).
 
@@ -413,7 +419,8 @@ class FastChart:
             threads: numba threads for a batch.
             max_iterations: Newton iterations per solve (default: the chart's).
         """
-        from multipreview.fastkin import model_arrays
+        from multipreview.kernels.chart import ChartProblem
+        from multipreview.kernels.model import model_arrays
 
         self.chart = chart
         self.robot = chart.robot
@@ -421,29 +428,58 @@ class FastChart:
         self.max_iterations = int(max_iterations or chart.max_iterations)
         if self.max_iterations < 1:
             raise IKError(f"max_iterations must be >= 1, got {max_iterations}")
-        self._arrays = tuple(model_arrays(chart.robot))
-        self._red = chart.redundant_index.astype(np.int64)
-        self._free = chart.free_index.astype(np.int64)
-        self._rows = chart.task.rows.astype(np.int64)
-        self._lower = np.ascontiguousarray(chart.robot.lower)
-        self._upper = np.ascontiguousarray(chart.robot.upper)
+        #: the kernel's fixed inputs (a flat NamedTuple: it enters parallel loops)
+        self.problem = ChartProblem(
+            *model_arrays(chart.robot),
+            red=chart.redundant_index.astype(np.int64),
+            free=chart.free_index.astype(np.int64),
+            lower=np.ascontiguousarray(chart.robot.lower),
+            upper=np.ascontiguousarray(chart.robot.upper),
+            rows=chart.task.rows.astype(np.int64),
+            tol=float(chart.tolerance),
+            max_iter=self.max_iterations,
+        )
 
     def solve_raw(
         self,
         Z: NDArray[np.float64],
         target: HandTarget | TargetBatch | Sequence[HandTarget],
         Q0: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.float64]]:
-        """Hot path: ``Z (N, k)``, warm starts ``Q0 (N, nq)`` -> ``Q, status codes, residual``.
+    ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.float64], NDArray[np.int64]]:
+        """Hot path: ``Z (N, k)``, warm starts ``Q0 (N, nq)`` -> Q, status, residual, iterations.
 
         ``target`` is one hand target for all rows, or one per row (a
         :class:`TargetBatch` or a sequence). The arrays must be C-contiguous float64
-        of the right shapes (not checked). Status codes are :class:`IKStatus` values.
+        of the right shapes (not checked). Status codes are :class:`IKStatus` values;
+        ``iterations (N,)`` counts each row's Newton steps.
         """
-        from multipreview import fastkin
+        from multipreview.kernels import chart as kc
 
         Q = np.array(Q0, dtype=float, order="C")
         N = Q.shape[0]
+        P, R = self._targets(target, N)
+        status = np.empty(N, dtype=np.int8)
+        residual = np.empty(N)
+        iterations = np.empty(N, dtype=np.int64)
+        args = (Q, np.ascontiguousarray(Z, dtype=float), self.problem, P, R)
+        if self.threads > 1 and N > 1:
+            previous = numba.get_num_threads()
+            numba.set_num_threads(min(self.threads, _max_threads()))
+            try:
+                kc.chart_batch_parallel(
+                    *args, status, residual, iterations, min(N, 4 * self.threads)
+                )
+            finally:
+                numba.set_num_threads(previous)
+        else:
+            kc.chart_batch_serial(*args, status, residual, iterations)
+        return Q, status, residual, iterations
+
+    @staticmethod
+    def _targets(
+        target: HandTarget | TargetBatch | Sequence[HandTarget], N: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Each row's hand target as C-contiguous ``(N, 3)`` positions, ``(N, 3, 3)`` rotations."""
         if isinstance(target, HandTarget):
             P = np.ascontiguousarray(np.broadcast_to(target.position, (N, 3)))
             R = np.ascontiguousarray(np.broadcast_to(target.rotation, (N, 3, 3)))
@@ -453,18 +489,7 @@ class FastChart:
         else:
             P = np.ascontiguousarray([t.position for t in target], dtype=float)
             R = np.ascontiguousarray([t.rotation for t in target], dtype=float)
-        status = np.empty(N, dtype=np.int8)
-        residual = np.empty(N)
-        problem = (
-            self._red, self._free, self._lower, self._upper, self._arrays, self._rows,
-            self.chart.tolerance, self.max_iterations,
-        )  # fmt: skip
-        args = (Q, np.ascontiguousarray(Z, dtype=float), problem, P, R, status, residual)
-        if self.threads > 1 and N > 1:
-            fastkin.chart_batch_parallel(*args, min(N, 4 * self.threads))
-        else:
-            fastkin.chart_batch_serial(*args)
-        return Q, status, residual
+        return P, R
 
     def solve_batch(self, Z: ArrayLike, target: HandTarget, Q0: ArrayLike | None = None) -> IKBatch:
         """As :meth:`RedundancyChart.solve_batch` (without restarts), checked and labelled."""
@@ -475,5 +500,5 @@ class FastChart:
             starts = self.robot.check_batch(Q0)
             if starts.shape[0] != ZZ.shape[0]:
                 raise ShapeError(f"Q0 has {starts.shape[0]} rows for {ZZ.shape[0]} rows of Z")
-        Q, status, residual = self.solve_raw(ZZ, target, starts)
+        Q, status, residual, _ = self.solve_raw(ZZ, target, starts)
         return IKBatch(Q, status == IKStatus.CONVERGED, residual, status)

@@ -201,7 +201,8 @@ def _flood(
     warm = q0[None, :]
     while frontier_a.size:
         Z = np.stack([q1[frontier_a], q2[frontier_b]], axis=1)
-        Qs, st, _ = field.configurations(Z, target, warm)
+        sol = field.configurations(Z, target, warm)
+        Qs, st = sol.Q, sol.status
         # a solution far from its warm start jumped to another branch: not this flood's
         jumped = np.max(np.abs(Qs - warm), axis=1) > MAX_JUMP
         st = np.where((st == CONVERGED) & jumped, np.int8(NO_CONVERGENCE), st).astype(np.int8)

@@ -32,11 +32,13 @@ class ChartSolution(NamedTuple):
         Q: ``(N, nq)`` configurations [rad] (meaningful where converged).
         status: ``(N,)`` int8 :class:`~multipreview.chart.IKStatus` values.
         residual: ``(N,)`` task residual norms [m, rad].
+        iterations: ``(N,)`` Newton iterations each row's solve used.
     """
 
     Q: NDArray[np.float64]
     status: NDArray[np.int8]
     residual: NDArray[np.float64]
+    iterations: NDArray[np.int64]
 
     @property
     def converged(self) -> NDArray[np.bool_]:
@@ -52,12 +54,14 @@ class FieldResult(NamedTuple):
         S: ``(N,)`` AMSIP; ``-inf`` where the chart did not converge or a limit bars.
         status: ``(N,)`` int8 :class:`~multipreview.chart.IKStatus` values.
         residual: ``(N,)`` task residual norms [m, rad].
+        iterations: ``(N,)`` Newton iterations each row's solve used.
     """
 
     Q: NDArray[np.float64]
     S: NDArray[np.float64]
     status: NDArray[np.int8]
     residual: NDArray[np.float64]
+    iterations: NDArray[np.int64]
 
 
 class ChartField:
@@ -123,10 +127,10 @@ class ChartField:
         self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
     ) -> ChartSolution:
         """Chart solves for redundant values ``Z: (N, k)`` from warm starts ``Q0: (N, nq)``."""
-        Q, status, residual = self.fast.solve_raw(
+        Q, status, residual, iterations = self.fast.solve_raw(
             np.ascontiguousarray(Z, dtype=float), target, np.ascontiguousarray(Q0, dtype=float)
         )
-        return ChartSolution(Q, status, residual)
+        return ChartSolution(Q, status, residual, iterations)
 
     def solve(
         self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
@@ -138,7 +142,7 @@ class ChartField:
         if ok.any():
             S[ok] = self.evaluator(sol.Q[ok])
         self.evaluations += sol.Q.shape[0]
-        return FieldResult(sol.Q, S, sol.status, sol.residual)
+        return FieldResult(sol.Q, S, sol.status, sol.residual, sol.iterations)
 
     def solve_from(
         self, Z: NDArray[np.float64], target: Targets, q0: NDArray[np.float64]

@@ -19,10 +19,11 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from multipreview.errors import MultipreviewError
-from multipreview.evaluator import _kernels as K
-from multipreview.evaluator.base import Evaluator, LinkGeometry, register_backend
+from multipreview.evaluator.base import Evaluator, LinkGeometry, LinkShape, register_backend
 from multipreview.evaluator.reference import SceneDistances
-from multipreview.fastkin import model_arrays
+from multipreview.kernels import amsip as K
+from multipreview.kernels.distance import OBS_BOX, OBS_CAPSULE, OBS_OTHER, OBS_SPHERE
+from multipreview.kernels.model import model_arrays
 from multipreview.kinematics import Configuration, TaskSpace
 from multipreview.robot import Robot
 from multipreview.scene import Scene
@@ -35,7 +36,12 @@ class FastEvaluator(Evaluator):
     name = "fast"
 
     def __init__(
-        self, robot: Robot, task: TaskSpace | str, scene: Scene, threads: int | None = 1
+        self,
+        robot: Robot,
+        task: TaskSpace | str,
+        scene: Scene,
+        threads: int | None = 1,
+        closed_form: bool = False,
     ) -> None:
         """Set up the kernel's arrays.
 
@@ -44,59 +50,31 @@ class FastEvaluator(Evaluator):
             task: the hand's task rows.
             scene: the object and obstacles.
             threads: numba threads for a batch; ``None`` uses all cores.
+            closed_form: singular values of two-column avoidance matrices in closed
+                form (faster; volumes agree with the SVD's to ~1e-15 relative, not
+                bit for bit with the default Jacobi sweeps).
         """
         super().__init__(robot, task, scene)
         max_threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
         self.threads = max_threads if threads is None else int(threads)
         if not 1 <= self.threads <= max_threads:
             raise MultipreviewError(f"threads must be in 1..{max_threads}, got {threads}")
-        self._joints = tuple(model_arrays(robot))[:5]
-        self._rows = self.task.rows.astype(np.int64)
-        self._generic = self.generic_ranks.astype(np.int64)
 
-        caps: list[tuple[int, NDArray[np.float64], NDArray[np.float64], float, int]] = []
-        analytic_link = []
-        for s in self.shapes:
-            g = s.geometry
-            if isinstance(g, coal.Capsule):
-                half = np.array([0.0, 0.0, g.halfLength])
-                a, b, r = s.placement.act(-half), s.placement.act(half), g.radius
-            elif isinstance(g, coal.Sphere):
-                a = b = s.placement.translation.copy()
-                r = g.radius
-            else:
-                analytic_link.append(False)
-                continue
-            analytic_link.append(True)
-            caps.append((s.joint, a, b, float(r), s.link))
-        self._caps = (
-            np.array([c[0] for c in caps], dtype=np.int64),
-            np.array([c[1] for c in caps], dtype=float).reshape(-1, 3),
-            np.array([c[2] for c in caps], dtype=float).reshape(-1, 3),
-            np.array([c[3] for c in caps], dtype=float),
-            np.array([c[4] for c in caps], dtype=np.int64),
-        )
-        kinds, Rs, ps, params, analytic_obs = [], [], [], [], []
-        for shape in scene.shapes:
-            p = np.zeros(3)
-            if shape.kind == "box":
-                kind, p[:] = K.OBS_BOX, shape.params / 2.0
-            elif shape.kind == "sphere":
-                kind, p[0] = K.OBS_SPHERE, shape.params[0]
-            elif shape.kind == "capsule":
-                kind, p[0], p[1] = K.OBS_CAPSULE, shape.params[0], shape.params[1] / 2.0
-            else:
-                kind = K.OBS_OTHER
-            analytic_obs.append(kind != K.OBS_OTHER)
-            kinds.append(kind)
-            Rs.append(shape.rotation)
-            ps.append(shape.translation)
-            params.append(p)
-        self._obs = (
-            np.array(kinds, dtype=np.int64),
-            np.array(Rs, dtype=float).reshape(-1, 3, 3),
-            np.array(ps, dtype=float).reshape(-1, 3),
-            np.array(params, dtype=float).reshape(-1, 3),
+        caps, analytic_link = _link_capsules(self.shapes)
+        obstacles, analytic_obs = _obstacles(scene)
+        chain = model_arrays(robot)
+        #: the kernel's fixed inputs (a flat NamedTuple: it enters parallel loops)
+        self.problem = K.AmsipProblem(
+            R_par=chain.R_par,
+            p_par=chain.p_par,
+            axis=chain.axis,
+            prismatic=chain.prismatic,
+            tip_local=chain.tip_local,
+            rows=self.task.rows.astype(np.int64),
+            generic=self.generic_ranks.astype(np.int64),
+            **caps,
+            **obstacles,
+            closed_form=bool(closed_form),
         )
         #: (link shape, obstacle) pairs left to Coal: no closed form for them.
         self.coal_pairs = [
@@ -107,9 +85,6 @@ class FastEvaluator(Evaluator):
         ]
         self._coal = SceneDistances(scene, self.shapes)
 
-    def _kernel_args(self) -> tuple[Any, ...]:
-        return (self._joints, self._rows, self._generic, self._caps, self._obs)
-
     def link_geometry(self, Q: NDArray[np.float64]) -> LinkGeometry:
         """Ranks, volumes and distances from the kernel (+ Coal pairs, + flagged rows)."""
         N, L = Q.shape[0], self.n_links
@@ -119,13 +94,13 @@ class FastEvaluator(Evaluator):
         flags = np.zeros(N, dtype=np.bool_)
         Qc = np.ascontiguousarray(Q, dtype=float)
         if self.threads == 1 or N == 1:
-            K.evaluate_serial(Qc, *self._kernel_args(), ranks, vols, dists, flags)  # type: ignore[call-arg]
+            K.evaluate_serial(Qc, self.problem, ranks, vols, dists, flags)
         else:
             previous = numba.get_num_threads()
             numba.set_num_threads(self.threads)
             try:
-                K.evaluate_parallel(  # type: ignore[call-arg]
-                    Qc, *self._kernel_args(), ranks, vols, dists, flags, min(N, 4 * self.threads)
+                K.evaluate_parallel(
+                    Qc, self.problem, ranks, vols, dists, flags, min(N, 4 * self.threads)
                 )
             finally:
                 numba.set_num_threads(previous)
@@ -140,3 +115,67 @@ class FastEvaluator(Evaluator):
         #: rows of the last batch recomputed by the reference backend
         self.last_flagged = int(np.count_nonzero(flags))
         return LinkGeometry(ranks, vols, dists)
+
+
+def _link_capsules(
+    shapes: list[LinkShape],
+) -> tuple[dict[str, NDArray[Any]], list[bool]]:
+    """The kernel's capsule arrays (``cap_*``) of the link shapes, and which shapes they cover.
+
+    A capsule is its segment (ends in the joint frame [m]) and radius; a sphere is a
+    capsule of zero length. Other shapes are left to Coal.
+    """
+    caps: list[tuple[int, NDArray[np.float64], NDArray[np.float64], float, int]] = []
+    analytic = []
+    for s in shapes:
+        g = s.geometry
+        if isinstance(g, coal.Capsule):
+            half = np.array([0.0, 0.0, g.halfLength])
+            a, b, r = s.placement.act(-half), s.placement.act(half), g.radius
+        elif isinstance(g, coal.Sphere):
+            a = b = s.placement.translation.copy()
+            r = g.radius
+        else:
+            analytic.append(False)
+            continue
+        analytic.append(True)
+        caps.append((s.joint, a, b, float(r), s.link))
+    arrays = {
+        "cap_joint": np.array([c[0] for c in caps], dtype=np.int64),
+        "cap_a": np.array([c[1] for c in caps], dtype=float).reshape(-1, 3),
+        "cap_b": np.array([c[2] for c in caps], dtype=float).reshape(-1, 3),
+        "cap_r": np.array([c[3] for c in caps], dtype=float),
+        "cap_link": np.array([c[4] for c in caps], dtype=np.int64),
+    }
+    return arrays, analytic
+
+
+def _obstacles(scene: Scene) -> tuple[dict[str, NDArray[Any]], list[bool]]:
+    """The kernel's obstacle arrays (``obs_*``) of the scene, and which shapes are analytic.
+
+    Parameters: a box's half sizes, a sphere's radius, a capsule's radius and half
+    length [m]; any other shape is ``OBS_OTHER`` (left to Coal).
+    """
+    kinds, Rs, ps, params, analytic = [], [], [], [], []
+    for shape in scene.shapes:
+        p = np.zeros(3)
+        if shape.kind == "box":
+            kind, p[:] = OBS_BOX, shape.params / 2.0
+        elif shape.kind == "sphere":
+            kind, p[0] = OBS_SPHERE, shape.params[0]
+        elif shape.kind == "capsule":
+            kind, p[0], p[1] = OBS_CAPSULE, shape.params[0], shape.params[1] / 2.0
+        else:
+            kind = OBS_OTHER
+        analytic.append(kind != OBS_OTHER)
+        kinds.append(kind)
+        Rs.append(shape.rotation)
+        ps.append(shape.translation)
+        params.append(p)
+    arrays = {
+        "obs_kind": np.array(kinds, dtype=np.int64),
+        "obs_R": np.array(Rs, dtype=float).reshape(-1, 3, 3),
+        "obs_p": np.array(ps, dtype=float).reshape(-1, 3),
+        "obs_param": np.array(params, dtype=float).reshape(-1, 3),
+    }
+    return arrays, analytic

@@ -9,10 +9,20 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from multipreview.errors import MultipreviewError
+from multipreview.kernels.clearing import clearing
+
+__all__ = [
+    "BlendCrossover",
+    "Crossover",
+    "GaussianMutation",
+    "Mutation",
+    "Selection",
+    "TournamentSelection",
+    "clearing",
+]
 
 
 class Selection(ABC):
@@ -107,51 +117,3 @@ class GaussianMutation(Mutation):
         hit = rng.random(Z.shape) < self.rate
         noise = rng.normal(0.0, self.scale, Z.shape) * (upper - lower)
         return np.asarray(np.clip(Z + hit * noise, lower, upper))
-
-
-@njit(cache=True)
-def _clearing(Z, fitness, order, radius, capacity, keep):
-    P, k = Z.shape
-    winners = np.empty(P, dtype=np.int64)
-    counts = np.empty(P, dtype=np.int64)
-    nw = 0
-    for i in order:
-        if not np.isfinite(fitness[i]):
-            break
-        found = -1
-        for w in range(nw):
-            d = 0.0
-            for g in range(k):
-                d = max(d, abs(Z[winners[w], g] - Z[i, g]))
-            if d < radius:
-                found = w
-                break
-        if found >= 0:
-            if counts[found] < capacity:
-                counts[found] += 1
-                keep[i] = True
-            continue
-        winners[nw] = i
-        counts[nw] = 1
-        nw += 1
-        keep[i] = True
-
-
-def clearing(
-    Z: NDArray[np.float64], fitness: NDArray[np.float64], radius: float, capacity: int = 1
-) -> NDArray[np.bool_]:
-    """Clearing niching (Petrowski 1996): the winners of each niche.
-
-    Individuals are taken best first; one within ``radius`` [rad] (max norm) of the
-    first winner it is near, once that winner's niche holds ``capacity``
-    individuals, is cleared. Infeasible (-inf) ones never win.
-
-    Returns:
-        ``(P,)`` True for the niche winners.
-    """
-    keep = np.zeros(fitness.size, dtype=np.bool_)
-    order = np.argsort(-fitness, kind="stable")
-    _clearing(
-        np.ascontiguousarray(Z, dtype=float), fitness, order, float(radius), int(capacity), keep
-    )
-    return keep

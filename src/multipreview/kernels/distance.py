@@ -1,0 +1,308 @@
+"""Closed-form signed distances from link capsules to boxes, spheres and capsules.
+
+Obstacles are centred in their own frame: a box of half sizes h, a sphere of
+radius r, a capsule of radius r and half length l along z. Link capsules are
+segments with a radius. All distances are in metres, negative when penetrating.
+Tests hold these to Coal.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+#: Obstacle kinds handled in closed form; others are left to Coal.
+OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_OTHER = 0, 1, 2, -1
+
+
+class DistanceScratch(NamedTuple):
+    """Work arrays of the capsule-obstacle distances.
+
+    Attributes:
+        wa, wb: ``(3,)`` a link segment's ends in the world [m].
+        ta, tb: ``(3,)`` the same in an obstacle's frame [m].
+        h: ``(3,)`` a box's half sizes [m].
+        z0, z1: ``(3,)`` an obstacle segment's ends [m].
+        tsort: ``(8,)`` sorted breakpoints of :func:`segment_box_sdf`.
+    """
+
+    wa: NDArray[np.float64]
+    wb: NDArray[np.float64]
+    ta: NDArray[np.float64]
+    tb: NDArray[np.float64]
+    h: NDArray[np.float64]
+    z0: NDArray[np.float64]
+    z1: NDArray[np.float64]
+    tsort: NDArray[np.float64]
+
+
+@njit(cache=True, error_model="numpy")
+def distance_scratch():
+    """A :class:`DistanceScratch` (uninitialised)."""
+    return DistanceScratch(
+        np.empty(3),
+        np.empty(3),
+        np.empty(3),
+        np.empty(3),
+        np.empty(3),
+        np.empty(3),
+        np.empty(3),
+        np.empty(8),
+    )
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _clamp01(x: float) -> float:
+    return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+
+
+@njit(cache=True, error_model="numpy")
+def point_box_sdf(x0: float, x1: float, x2: float, h: np.ndarray) -> float:
+    """Signed distance of point x to the centred box of half sizes h [m]."""
+    q0 = abs(x0) - h[0]
+    q1 = abs(x1) - h[1]
+    q2 = abs(x2) - h[2]
+    o0, o1, o2 = max(q0, 0.0), max(q1, 0.0), max(q2, 0.0)
+    outside = math.sqrt(o0 * o0 + o1 * o1 + o2 * o2)
+    inside = min(max(q0, max(q1, q2)), 0.0)
+    return outside + inside
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _point_box_dist2(x0: float, x1: float, x2: float, h0: float, h1: float, h2: float) -> float:
+    e0 = abs(x0) - h0
+    e1 = abs(x1) - h1
+    e2 = abs(x2) - h2
+    s = 0.0
+    if e0 > 0.0:
+        s += e0 * e0
+    if e1 > 0.0:
+        s += e1 * e1
+    if e2 > 0.0:
+        s += e2 * e2
+    return s
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _axis_terms(a: float, d: float, h: float, tm: float) -> tuple[float, float]:
+    """One axis's part of the squared distance's quadratic on an interval: (d^2, d (a -+ h)).
+
+    ``tm`` is a parameter inside the interval; the axis is active when the segment is
+    outside the slab ``|x| <= h`` there.
+    """
+    x = a + tm * d
+    if x > h:
+        return d * d, d * (a - h)
+    if x < -h:
+        return d * d, d * (a + h)
+    return 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _face_breakpoints(a, d0, d1, d2, h, ts):
+    """Sorted parameters in (0, 1) where a + t d crosses a face plane, framed by 0 and 1.
+
+    Returns their count (into ``ts``, at most 8).
+    """
+    ts[0] = 0.0
+    nt = 1
+    for k in range(3):
+        dk = d0 if k == 0 else (d1 if k == 1 else d2)
+        if dk != 0.0:
+            for sgn in (-1.0, 1.0):
+                t = (sgn * h[k] - a[k]) / dk
+                if 0.0 < t < 1.0:  # insertion sort into ts[:nt]
+                    i = nt
+                    while i > 0 and ts[i - 1] > t:
+                        ts[i] = ts[i - 1]
+                        i -= 1
+                    ts[i] = t
+                    nt += 1
+    ts[nt] = 1.0
+    return nt + 1
+
+
+@njit(cache=True, error_model="numpy")
+def _outside_distance2(a, d0, d1, d2, h, ts, nt):
+    """Minimum squared distance of the segment to the box (0 if it enters it).
+
+    On each interval between breakpoints the squared distance is one quadratic in t.
+    """
+    a0, a1, a2 = a[0], a[1], a[2]
+    h0, h1, h2 = h[0], h[1], h[2]
+    best = np.inf
+    for iv in range(nt - 1):
+        ta, tb = ts[iv], ts[iv + 1]
+        tm = 0.5 * (ta + tb)
+        qa0, qb0 = _axis_terms(a0, d0, h0, tm)
+        qa1, qb1 = _axis_terms(a1, d1, h1, tm)
+        qa2, qb2 = _axis_terms(a2, d2, h2, tm)
+        qa, qb = qa0 + qa1 + qa2, qb0 + qb1 + qb2
+        if qa == 0.0:  # the midpoint is inside all three slabs: the segment enters the box
+            return 0.0
+        t = min(max(-qb / qa, ta), tb)
+        # on [ta, tb] the squared distance is exactly this quadratic: t is its minimiser
+        f = _point_box_dist2(a0 + t * d0, a1 + t * d1, a2 + t * d2, h0, h1, h2)
+        if f > best and t == ta:
+            break  # convex: increasing from here on
+        best = min(best, f)
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def _inside_sdf(a, b, d0, d1, d2, h):
+    """Minimum over the segment of the box's SDF where the segment touches or enters the box.
+
+    There ``sdf(t) = max_k (s |a_k + t d_k| - h_k)``, a maximum of six lines in t; its
+    minimum is at an end or where two lines cross.
+    """
+    best = min(point_box_sdf(a[0], a[1], a[2], h), point_box_sdf(b[0], b[1], b[2], h))
+    for p in range(6):
+        kp = p // 2
+        sp = 1.0 if p % 2 == 0 else -1.0
+        dp = d0 if kp == 0 else (d1 if kp == 1 else d2)
+        for qq in range(p + 1, 6):
+            kq = qq // 2
+            sq = 1.0 if qq % 2 == 0 else -1.0
+            dq = d0 if kq == 0 else (d1 if kq == 1 else d2)
+            slope = sp * dp - sq * dq
+            if slope == 0.0:
+                continue
+            t = ((sq * a[kq] - h[kq]) - (sp * a[kp] - h[kp])) / slope
+            if 0.0 < t < 1.0:
+                best = min(best, point_box_sdf(a[0] + t * d0, a[1] + t * d1, a[2] + t * d2, h))
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def segment_box_sdf(a: np.ndarray, b: np.ndarray, h: np.ndarray, ts: np.ndarray) -> float:
+    """Signed distance from segment [a, b] to a centred axis-aligned box of half sizes h.
+
+    Outside: exact, by minimising the piecewise-quadratic squared distance over the
+    segment parameter between the breakpoints where a coordinate crosses a face
+    plane. Touching or inside: the exact minimum over the segment of the box's
+    signed distance function (convex and piecewise linear there). ``ts`` is
+    scratch (8,).
+    """
+    d0, d1, d2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    nt = _face_breakpoints(a, d0, d1, d2, h, ts)
+    best = _outside_distance2(a, d0, d1, d2, h, ts, nt)
+    if best > 0.0:
+        return math.sqrt(best)
+    return _inside_sdf(a, b, d0, d1, d2, h)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _point_segment2(
+    x0: float, x1: float, x2: float, p: np.ndarray, d0: float, d1: float, d2: float, dd: float
+) -> float:
+    """Squared distance from point x to the segment p + t d, t in [0, 1] (dd = d.d)."""
+    r0, r1, r2 = x0 - p[0], x1 - p[1], x2 - p[2]
+    t = _clamp01((r0 * d0 + r1 * d1 + r2 * d2) / dd) if dd > 0.0 else 0.0
+    e0, e1, e2 = r0 - t * d0, r1 - t * d1, r2 - t * d2
+    return e0 * e0 + e1 * e1 + e2 * e2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _closest_parameters(a, e, f, c, bb):
+    """Ericson's closest-point parameters (s, t) of two segments from their dot products."""
+    eps = 1e-300
+    if a <= eps and e <= eps:
+        return 0.0, 0.0
+    if a <= eps:
+        return 0.0, _clamp01(f / e)
+    if e <= eps:
+        return _clamp01(-c / a), 0.0
+    denom = a * e - bb * bb
+    s = _clamp01((bb * f - c * e) / denom) if denom > 0.0 else 0.0
+    t = (bb * s + f) / e
+    if t < 0.0:
+        return _clamp01(-c / a), 0.0
+    if t > 1.0:
+        return _clamp01((bb - c) / a), 1.0
+    return s, t
+
+
+@njit(cache=True, error_model="numpy")
+def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
+    """Distance between segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection)."""
+    d10, d11, d12 = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
+    d20, d21, d22 = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
+    r0, r1, r2 = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
+    a = d10 * d10 + d11 * d11 + d12 * d12
+    e = d20 * d20 + d21 * d21 + d22 * d22
+    f = d20 * r0 + d21 * r1 + d22 * r2
+    c = d10 * r0 + d11 * r1 + d12 * r2
+    bb = d10 * d20 + d11 * d21 + d12 * d22
+    s, t = _closest_parameters(a, e, f, c, bb)
+    x0 = r0 + s * d10 - t * d20
+    x1 = r1 + s * d11 - t * d21
+    x2 = r2 + s * d12 - t * d22
+    best = x0 * x0 + x1 * x1 + x2 * x2
+    # nearly parallel segments make (s, t) ill-conditioned; an endpoint is then closest
+    best = min(best, _point_segment2(p1[0], p1[1], p1[2], p2, d20, d21, d22, e))
+    best = min(best, _point_segment2(q1[0], q1[1], q1[2], p2, d20, d21, d22, e))
+    best = min(best, _point_segment2(p2[0], p2[1], p2[2], p1, d10, d11, d12, a))
+    best = min(best, _point_segment2(q2[0], q2[1], q2[2], p1, d10, d11, d12, a))
+    return math.sqrt(best)
+
+
+@njit(cache=True, error_model="numpy")
+def _place(Rw, pw, j, local, out):
+    """``out = p_j + R_j local``: a point fixed in joint frame j, in the world [m]."""
+    for r in range(3):
+        out[r] = pw[j, r] + Rw[j, r, 0] * local[0] + Rw[j, r, 1] * local[1] + Rw[j, r, 2] * local[2]
+
+
+@njit(cache=True, error_model="numpy")
+def obstacle_distance(prob, o, ds):
+    """Signed distance of the segment ``ds.wa, ds.wb`` (world) to analytic obstacle o [m].
+
+    ``prob`` carries the obstacle arrays ``obs_kind, obs_R, obs_p, obs_param``.
+    """
+    obs_R, obs_p, obs_param = prob.obs_R, prob.obs_p, prob.obs_param
+    ta, tb, z0, z1, h = ds.ta, ds.tb, ds.z0, ds.z1, ds.h
+    for r in range(3):  # into the obstacle's frame: R_o^T (x - p_o)
+        ta[r] = 0.0
+        tb[r] = 0.0
+        for e in range(3):
+            ta[r] += obs_R[o, e, r] * (ds.wa[e] - obs_p[o, e])
+            tb[r] += obs_R[o, e, r] * (ds.wb[e] - obs_p[o, e])
+    kind = prob.obs_kind[o]
+    if kind == OBS_BOX:
+        h[0], h[1], h[2] = obs_param[o, 0], obs_param[o, 1], obs_param[o, 2]
+        return segment_box_sdf(ta, tb, h, ds.tsort)
+    if kind == OBS_SPHERE:
+        z0[0] = z0[1] = z0[2] = 0.0
+        return segment_segment(ta, tb, z0, z0) - obs_param[o, 0]
+    z0[0] = z0[1] = 0.0
+    z1[0] = z1[1] = 0.0
+    z0[2] = -obs_param[o, 1]
+    z1[2] = obs_param[o, 1]
+    return segment_segment(ta, tb, z0, z1) - obs_param[o, 0]
+
+
+@njit(cache=True, error_model="numpy")
+def link_distances(prob, Rw, pw, ds, dist_out):
+    """Each intermediate link's signed distance to the analytic obstacles into ``dist_out``.
+
+    ``prob`` carries the link capsules ``cap_joint, cap_a, cap_b, cap_r, cap_link`` and
+    the obstacles; ``Rw, pw`` are the joint frames. A link without a capsule gets +inf.
+    """
+    for i in range(dist_out.shape[0]):
+        dist_out[i] = np.inf
+    for cc in range(prob.cap_joint.shape[0]):
+        j = prob.cap_joint[cc] - 1
+        _place(Rw, pw, j, prob.cap_a[cc], ds.wa)
+        _place(Rw, pw, j, prob.cap_b[cc], ds.wb)
+        best = np.inf
+        for o in range(prob.obs_kind.shape[0]):
+            if prob.obs_kind[o] == OBS_OTHER:
+                continue
+            best = min(best, obstacle_distance(prob, o, ds) - prob.cap_r[cc])
+        li = prob.cap_link[cc]
+        dist_out[li] = min(dist_out[li], best)
