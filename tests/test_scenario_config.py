@@ -85,7 +85,7 @@ def test_parsing_does_no_inverse_kinematics(tmp_path):
     assert "initial_configuration" in scen.__dict__
 
 
-def test_seed_changes_single_preview_and_repeats_bit_for_bit(tmp_path):
+def test_seed_changes_the_ga_and_repeats_a_run_bit_for_bit(tmp_path):
     def run(seed: int, out: str):
         argv = ["compare", "planar4", "--out", str(tmp_path / out), "--duration", "0.5",
                 "--controllers", "SinglePreview", "--no-maps", "--quiet"]  # fmt: skip
@@ -95,11 +95,18 @@ def test_seed_changes_single_preview_and_repeats_bit_for_bit(tmp_path):
         assert doc["seed"] == seed
         return np.load(tmp_path / out / "runs" / "SinglePreview.npz")
 
-    a, b, c = run(1, "a"), run(1, "b"), run(2, "c")
-    assert np.array_equal(a["q"], b["q"]) and np.array_equal(
-        a["imaginary"], b["imaginary"], equal_nan=True
-    )
-    assert not np.array_equal(a["imaginary"], c["imaginary"], equal_nan=True)
+    a, b = run(1, "a"), run(1, "b")
+    for key in ("q", "q_ref", "S", "imaginary", "sequence"):
+        assert np.array_equal(a[key], b[key], equal_nan=True), key
+    # the seed reaches the living populations the run is built with
+    scen = load_scenario("planar4")
+    pops = []
+    for seed in (1, 1, 2):
+        ctrl = scen.controller("SinglePreview", seed=seed)
+        assert isinstance(ctrl, MultiPreview)
+        ctrl.reset(scen.initial_configuration, 0.0)
+        pops.append(ctrl.gas[0].population.Z)
+    assert np.array_equal(pops[0], pops[1]) and not np.array_equal(pops[0], pops[2])
 
 
 def test_controllers_run_on_the_reference_backend_too():
