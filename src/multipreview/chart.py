@@ -223,7 +223,7 @@ class RedundancyChart:
 
         Raises:
             FrameError: unknown joint name.
-            ChartError: ``n - k != m``, or a joint named twice.
+            ChartError: ``m >= n`` (too many task rows), ``n - k != m``, or a joint named twice.
         """
         self.robot = robot
         self.task = task if isinstance(task, TaskSpace) else TaskSpace(task)
@@ -232,6 +232,13 @@ class RedundancyChart:
         if len(set(idx)) != len(idx):
             raise ChartError(f"redundant joints repeat: {self.redundant}")
         self.redundant_index = np.array(idx, dtype=np.intp)
+        if self.task.m >= robot.nq:
+            fewer = " ".join(self.task.axes[: robot.nq - 1])
+            raise ChartError(
+                f"task {str(self.task)!r} has m = {self.task.m} rows but robot {robot.name!r} "
+                f"has only n = {robot.nq} joints: no self-motion is left (a chart needs m < n); "
+                f"use at most {robot.nq - 1} task rows, e.g. {fewer!r}"
+            )
         self.free_index = np.array([i for i in range(robot.nq) if i not in idx], dtype=np.intp)
         if self.free_index.size != self.task.m:
             raise ChartError(

@@ -6,13 +6,14 @@ Commands:
     evaluate ROBOT --scene FILE --q ... [--json] AMSIP of configurations (Eqs. 24-26, S)
     map SCENARIO --t 0,3,... --out DIR           AMSIP distributions (Figs. 12-18)
     compare SCENARIO --out DIR                   the four controllers, figures, summary
-    view RUN.npz [--html OUT.html]                the run in meshcat (browser), or a replay page
+    view RUN.npz [--html OUT.html]               the run in meshcat (browser), or a replay page
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -33,6 +34,85 @@ def _xacro_arg(text: str) -> tuple[str, str]:
     return name, value
 
 
+def _number(text: str) -> float:
+    """A finite number (argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _positive(text: str) -> float:
+    """A finite number > 0 (argparse type)."""
+    value = _number(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def _period(text: str) -> float:
+    """A control period in (0, 1] s (argparse type)."""
+    value = _positive(text)
+    if value > 1.0:
+        raise argparse.ArgumentTypeError(f"must be in (0, 1] s, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    """A seed: an integer >= 0 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def _names(text: str) -> list[str]:
+    """Comma-separated names (argparse type); at least one."""
+    names = [v.strip() for v in text.split(",") if v.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected comma-separated names, got {text!r}")
+    return names
+
+
+def check_out_dir(path: str | Path, flag: str) -> Path:
+    """An output folder that is not a file and whose nearest existing parent is a folder.
+
+    Raises:
+        MultipreviewError: naming the flag and the path at fault.
+    """
+    out = Path(path)
+    for p in (out, *out.parents):
+        if p.exists():
+            if not p.is_dir():
+                what = "is a file" if p == out else f"lies under the file {p}"
+                raise MultipreviewError(f"{flag} {out}: {what}; give a folder")
+            break
+    return out
+
+
+def check_out_file(path: str | Path, flag: str) -> Path:
+    """An output file that is not a folder and whose folder can be made.
+
+    Raises:
+        MultipreviewError: naming the flag and the path at fault.
+    """
+    out = Path(path)
+    if out.is_dir():
+        raise MultipreviewError(f"{flag} {out}: is a folder; give a file name")
+    for p in out.parents:
+        if p.exists():
+            if not p.is_dir():
+                raise MultipreviewError(f"{flag} {out}: lies under the file {p}")
+            break
+    return out
+
+
 def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "robot", help="pa10, planar4, a .urdf/.xacro path, or an example-robot-data name"
@@ -47,10 +127,16 @@ def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
         help="xacro argument, e.g. --arg tool_length=0.2 (repeatable)",
     )
     parser.add_argument("--hand", default=None, help="hand frame (default: the model's last frame)")
+    parser.add_argument(
+        "--trusted",
+        action="store_true",
+        help="expand a user's xacro file as xacro does, running the Python it holds "
+        "(README, Trust); default: refuse it",
+    )
 
 
 def _robot(args: argparse.Namespace) -> Robot:
-    return load_robot(args.robot, hand=args.hand, **dict(args.xacro_args))
+    return load_robot(args.robot, hand=args.hand, trusted=args.trusted, **dict(args.xacro_args))
 
 
 def robot_info(robot: Robot) -> dict[str, Any]:
@@ -165,29 +251,49 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _times(text: str) -> list[float]:
+    """Comma-separated finite times >= 0 [s] (argparse type); at least one."""
     try:
-        return [float(v) for v in text.split(",") if v.strip()]
+        times = [float(v) for v in text.split(",") if v.strip()]
     except ValueError as exc:
         raise argparse.ArgumentTypeError(
             f"expected comma-separated times [s], got {text!r}"
         ) from exc
+    if not times:
+        raise argparse.ArgumentTypeError(f"expected at least one time [s], got {text!r}")
+    bad = [t for t in times if not (math.isfinite(t) and t >= 0)]
+    if bad:
+        raise argparse.ArgumentTypeError(f"times must be finite and >= 0 [s], got {bad}")
+    return times
+
+
+def _grid_step(deg: float, flag: str) -> float:
+    """A map grid step given in degrees, checked by :func:`~.distribution.check_step` [rad]."""
+    from multipreview.distribution import check_step
+
+    try:
+        return check_step(math.radians(deg))
+    except MultipreviewError as exc:
+        raise MultipreviewError(f"{flag} {deg:g}: {exc}") from exc
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
-    from multipreview.distribution import CAUSE_NAMES, amsip_map
+    from multipreview.distribution import CAUSE_NAMES, amsip_map, grid_axes
     from multipreview.ga import GAConfig, GeneticAlgorithm
     from multipreview.scenario import load_scenario
     from multipreview.viz.figures import map_figure
 
+    out = check_out_dir(args.out, "--out")
+    step = _grid_step(args.step, "--step")
     scen = load_scenario(args.scenario)
+    outside = [t for t in args.t if not 0.0 <= t <= scen.duration]
+    if outside:
+        raise ShapeError(f"--t {outside}: outside the path's [0, {scen.duration}] s")
     field = scen.field()
-    out = Path(args.out)
+    grid_axes(field.chart, step)  # too fine a grid is refused before any map
     out.mkdir(parents=True, exist_ok=True)
     for t in args.t:
-        if not 0.0 <= t <= scen.duration:
-            raise ShapeError(f"--t {t}: outside the path's [0, {scen.duration}] s")
         target = scen.path.target(t)
-        m = amsip_map(field, target, step=np.radians(args.step))
+        m = amsip_map(field, target, step=step)
         peaks = []
         if not args.no_ga:
             ga = GeneticAlgorithm(field, GAConfig(seed=args.seed))
@@ -200,70 +306,111 @@ def _cmd_map(args: argparse.Namespace) -> int:
         map_figure(
             m, f"{scen.name}: AMSIP distribution at t = {t:g} s", stem.with_suffix(".png"), peaks
         )
-        best, z = m.optimum() if np.isfinite(m.S).any() else (float("nan"), np.full(2, np.nan))
-        counts = ", ".join(f"{n} {int(np.sum(m.cause == i))}" for i, n in enumerate(CAUSE_NAMES))
+        counts = ", ".join(f"{n} {k}" for n, k in m.cause_counts().items())
         print(
-            f"t = {t:5.2f} s: best S {best:.4f} at ({np.degrees(z[0]):.1f}, "
-            f"{np.degrees(z[1]):.1f}) deg; cells: {counts}; {len(peaks)} GA peaks -> {stem}.png"
+            f"t = {t:5.2f} s: {m.describe_optimum()}; cells: {counts}; "
+            f"{len(peaks)} GA peaks -> {stem}.png"
         )
     return 0
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from multipreview.compare import check_controllers, compare, comparison_maps
+    from multipreview.distribution import grid_axes
     from multipreview.scenario import load_scenario
     from multipreview.simulation import SimulationConfig
 
     names = check_controllers(args.controllers)  # every argument checked before any work
-    if not args.no_maps and not (0 < args.map_step <= 30 and args.map_every > 0):
-        raise MultipreviewError(
-            f"--map-step must be in (0, 30] deg and --map-every > 0 s, got {args.map_step}, "
-            f"{args.map_every}"
-        )
-    if args.seed is not None and args.seed < 0:
-        raise MultipreviewError(f"--seed must be >= 0, got {args.seed}")
+    out = check_out_dir(args.out, "--out")
+    check_out_dir(out / "runs", "--out")
+    step = None if args.no_maps else _grid_step(args.map_step, "--map-step")
+    if step is not None and args.map_step > 30:
+        raise MultipreviewError(f"--map-step {args.map_step:g}: must be in (0, 30] deg")
     scen = load_scenario(args.scenario)
     base = scen.simulation
+    period = base.period if args.period is None else args.period
+    if args.duration is not None and args.duration < period:
+        source = "--period" if args.period is not None else "the scenario's [simulation].period"
+        raise MultipreviewError(
+            f"--duration {args.duration:g} s: shorter than the control period {period:g} s "
+            f"({source}); give --duration >= {period:g}"
+        )
     config = SimulationConfig(
-        period=base.period if args.period is None else args.period,
-        duration=args.duration,
-        tracking_tolerance=base.tracking_tolerance,
+        period=period, duration=args.duration, tracking_tolerance=base.tracking_tolerance
     )
+    if step is not None:
+        grid_axes(scen.field().chart, step)  # too fine a grid is refused before any run
     result = compare(
         scen, args.out, names, args.seed, config, progress=not args.quiet,
         log=lambda line: print(line, flush=True),
     )  # fmt: skip
     if not args.no_maps:
-        comparison_maps(scen, result.runs, args.out, args.map_step, args.map_every)
+        comparison_maps(scen, result.runs, out, args.map_step, args.map_every)
     print()
     print(result.table)
     return 0
 
 
+def _view_parts(args: argparse.Namespace, run: Any) -> Any:
+    """What to draw: the ``--scenario`` given, else what the run file embeds.
+
+    A path stored in the run file is never opened: an older run file without an
+    embedded robot is viewed only if it names a shipped scenario.
+    """
+    from multipreview.scenario import builtin_scenarios, load_scenario
+    from multipreview.viz.viewer import run_parts, scenario_parts
+
+    if args.scenario:
+        parts = scenario_parts(load_scenario(args.scenario))
+    elif run.embedded.urdf:
+        try:
+            parts = run_parts(run)
+        except MultipreviewError as exc:
+            raise MultipreviewError(f"{args.run}: {exc}") from exc
+        if run.embedded.note:
+            print(f"note: {run.embedded.note}")
+    elif run.scenario in builtin_scenarios():
+        parts = scenario_parts(load_scenario(run.scenario))
+    else:
+        raise MultipreviewError(
+            f"{args.run}: the run file embeds no robot (an older run file) and names no "
+            f"shipped scenario ({run.scenario!r}); give the scenario with --scenario NAME|FILE"
+        )
+    if parts.robot.nq != run.q.shape[1]:
+        raise MultipreviewError(
+            f"{args.run}: the run's q has {run.q.shape[1]} joints, robot {parts.robot.name!r} "
+            f"has {parts.robot.nq}"
+        )
+    return parts
+
+
 def _cmd_view(args: argparse.Namespace) -> int:
-    from multipreview.scenario import load_scenario
     from multipreview.simulation import Run
     from multipreview.viz.viewer import RunViewer
 
+    html = check_out_file(args.html, "--html") if args.html else None
+    if args.screenshot:
+        if html is None:
+            raise MultipreviewError("--screenshot needs --html (the page it renders)")
+        check_out_file(args.screenshot, "--screenshot")
     run = Run.load(args.run)
-    scen = load_scenario(args.scenario or run.scenario)
-    viewer = RunViewer(scen, previews=max(1, run.imaginary.shape[1]))
+    parts = _view_parts(args, run)
+    viewer = RunViewer(parts, previews=max(1, run.imaginary.shape[1]))
     frames = viewer.animate(run, fps=args.fps)
     mid = run.t.size // 3  # the page opens on a state with its imaginary manipulators
     viewer.show(run.q[mid], run.imaginary[mid])
-    path = scen.path.position(0.0)
-    viewer.set_camera(path + np.array([1.6, -1.6, 1.6]), path)
-    if args.html:
-        out = Path(args.html)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(viewer.html())
-        print(f"{run.controller} on {scen.name}: {frames} frames -> {out} (open it in a browser)")
+    start = parts.path[0]
+    viewer.set_camera(start + np.array([1.6, -1.6, 1.6]), start)
+    if html is not None:
+        html.parent.mkdir(parents=True, exist_ok=True)
+        html.write_text(viewer.html())
+        print(f"{run.controller} on {parts.name}: {frames} frames -> {html} (open it in a browser)")
         if args.screenshot:
             from multipreview.viz.viewer import screenshot
 
-            print(f"screenshot -> {screenshot(out, args.screenshot)}")
+            print(f"screenshot -> {screenshot(html, args.screenshot)}")
         return 0
-    print(f"{run.controller} on {scen.name}: {frames} frames at {viewer.vis.url()}")
+    print(f"{run.controller} on {parts.name}: {frames} frames at {viewer.vis.url()}")
     print("open the URL, then 'Open Controls' > Animations to play; Ctrl-C to quit")
     try:
         while True:
@@ -309,9 +456,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="times on the path [s], comma-separated (default 0,3,...,18)",
     )
     p.add_argument("--out", required=True, help="folder for the figures and .npz arrays")
-    p.add_argument("--step", type=float, default=0.5, help="grid step [deg] (default 0.5)")
+    p.add_argument("--step", type=_positive, default=0.5, help="grid step [deg] (default 0.5)")
     p.add_argument("--no-ga", action="store_true", help="do not mark the GA's peaks")
-    p.add_argument("--seed", type=int, default=0, help="GA seed")
+    p.add_argument("--seed", type=_seed, default=0, help="GA seed (an integer >= 0)")
     p.set_defaults(func=_cmd_map)
     help_text = "run the four controllers on a scenario; write figures and a summary"
     p = sub.add_parser("compare", help=help_text, description=help_text)
@@ -319,29 +466,40 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument(
         "--controllers",
-        type=lambda v: v.split(","),
+        type=_names,
         default=None,
         help="comma-separated subset (default: all four)",
     )
     p.add_argument(
-        "--duration", type=float, default=None, help="simulated time [s] (default: the path)"
+        "--duration",
+        type=_positive,
+        default=None,
+        help="simulated time [s], >= the period (default: the path)",
     )
     p.add_argument(
-        "--period", type=float, default=None, help="control period [s] (default the scenario's)"
+        "--period",
+        type=_period,
+        default=None,
+        help="control period in (0, 1] s (default the scenario's)",
     )
-    p.add_argument("--seed", type=int, default=None, help="GA seed (default the scenario's)")
-    p.add_argument("--map-step", type=float, default=1.0, help="map grid step [deg] (default 1)")
-    p.add_argument("--map-every", type=float, default=3.0, help="map interval [s] (default 3)")
+    p.add_argument("--seed", type=_seed, default=None, help="GA seed (default the scenario's)")
+    p.add_argument(
+        "--map-step", type=_positive, default=1.0, help="map grid step in (0, 30] deg (default 1)"
+    )
+    p.add_argument("--map-every", type=_positive, default=3.0, help="map interval [s] (default 3)")
     p.add_argument("--no-maps", action="store_true", help="skip the AMSIP maps")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_compare)
     help_text = "show a run in meshcat (browser), or write a self-contained replay page"
     p = sub.add_parser("view", help=help_text, description=help_text)
     p.add_argument("run", help="a run file written by compare (runs/NAME.npz)")
-    p.add_argument("--scenario", help="scenario (default: the one named in the run)")
+    p.add_argument(
+        "--scenario",
+        help="scenario to draw the run in (default: the robot and scene the run file embeds)",
+    )
     p.add_argument("--html", help="write a self-contained HTML replay here instead of serving")
     p.add_argument(
-        "--fps", type=float, default=25.0, help="animation frames per second of run time"
+        "--fps", type=_positive, default=25.0, help="animation frames per second of run time"
     )
     p.add_argument(
         "--screenshot", help="with --html: also render it to this PNG (headless Chromium)"
@@ -357,6 +515,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except MultipreviewError as exc:
         print(f"multipreview: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file that cannot be written or read (disk full, permissions)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"multipreview: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
 
 

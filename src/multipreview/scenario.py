@@ -5,6 +5,7 @@ A scenario names everything a run needs, so that a user can write their own::
     name = "pa10-paper"
     [robot]
     model = "pa10"                       # built-in, URDF/xacro path, example-robot-data
+    trusted = false                      # optional: run the Python of a user's xacro file
     args = { base_xyz = [-0.5, -0.05, 0.0], tool_length = 0.2 }   # xacro arguments
     [task]
     axes = "x y z wy wz"                 # U_m
@@ -83,7 +84,7 @@ _SECTIONS = (
     "ga",
     "simulation",
 )
-_ROBOT_KEYS = ("model", "args", "hand")
+_ROBOT_KEYS = ("model", "args", "hand", "trusted")
 _TASK_KEYS = ("axes", "redundant", "initial_guess_deg")
 
 
@@ -105,6 +106,9 @@ class Scenario:
         simulation: the ``[simulation]`` table, validated.
         source: the file.
         description: what the scenario is for.
+        trusted: ``[robot].trusted``: expand the robot's xacro file as xacro does,
+            running the Python it holds (see :func:`~multipreview.robot.load_robot`).
+        text: the scenario file's TOML text, as read (embedded in run files).
     """
 
     name: str
@@ -120,16 +124,31 @@ class Scenario:
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     source: Path | None = None
     description: str = ""
+    trusted: bool = False
+    text: str = ""
 
     @cached_property
     def robot(self) -> Robot:
         """The robot (loaded once)."""
-        return load_robot(self.robot_spec, hand=self.hand, **self.robot_args)
+        return load_robot(self.robot_spec, hand=self.hand, trusted=self.trusted, **self.robot_args)
 
     @cached_property
     def scene(self) -> Scene:
         """The scene (loaded once)."""
         return load_scene(self.scene_spec)
+
+    @cached_property
+    def scene_text(self) -> str:
+        """The scene file's TOML text (read when the scenario is parsed; "" if no file)."""
+        source = self.scene.source
+        if source is None or not source.is_file():
+            return ""
+        try:
+            return source.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(
+                f"{self.source}: cannot read the scene file {source}: {exc}"
+            ) from exc
 
     @cached_property
     def initial_configuration(self) -> NDArray[np.float64]:
@@ -226,11 +245,12 @@ def _text_list(value: Any, where: str) -> tuple[str, ...]:
     return tuple(value)
 
 
-def parse_scenario(data: Mapping[str, Any], source: Path) -> Scenario:
+def parse_scenario(data: Mapping[str, Any], source: Path, text: str = "") -> Scenario:
     """Build a scenario from parsed TOML (``source`` names the file in errors).
 
     Loads the robot and the scene (so that every mistake is reported with this
     file's name) and checks the redundant joints; solves no inverse kinematics.
+    ``text`` is the file's TOML text, kept for run files.
 
     Raises:
         ScenarioError: a missing, unknown or invalid key.
@@ -260,6 +280,9 @@ def parse_scenario(data: Mapping[str, Any], source: Path) -> Scenario:
     guess = np.radians(
         vector(guess_raw, len(guess_raw), f"{f}: [task].initial_guess_deg", ScenarioError)
     )
+    trusted = robot.get("trusted", False)
+    if not isinstance(trusted, bool):
+        raise ScenarioError(f"{f}: [robot].trusted: expected true or false, got {trusted!r}")
     scene_file = str(_get(scene, "file", f"{f}: [scene]"))
     if scene_file not in builtin_scenes():
         scene_file = str((source.parent / scene_file).resolve())
@@ -278,6 +301,8 @@ def parse_scenario(data: Mapping[str, Any], source: Path) -> Scenario:
         simulation=sim,
         source=source,
         description=str(data.get("description", "")),
+        trusted=trusted,
+        text=text,
     )
     _check_parts(scen, f)
     return scen
@@ -287,7 +312,7 @@ def _check_parts(scen: Scenario, f: str) -> None:
     """Load the robot and the scene and build the chart (no IK), naming the file on errors."""
     try:
         robot_model = scen.robot
-        _ = scen.scene
+        _ = scen.scene_text  # loads the scene and reads its text now
         if scen.initial_guess.shape != (robot_model.nq,):
             raise ScenarioError(
                 f"{f}: [task].initial_guess_deg: expected {robot_model.nq} values, "
@@ -307,4 +332,4 @@ def load_scenario(spec: str | os.PathLike[str]) -> Scenario:
         ScenarioError: unknown name, missing file, bad TOML or an invalid key.
     """
     data, path = read_toml(spec, builtin_scenarios(), "scenario", ScenarioError)
-    return parse_scenario(data, path)
+    return parse_scenario(data, path, path.read_text(encoding="utf-8"))

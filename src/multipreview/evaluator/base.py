@@ -235,6 +235,11 @@ def make_evaluator(
     Raises:
         MultipreviewError: unknown backend (the message lists them).
     """
+    if not isinstance(backend, str):
+        raise MultipreviewError(
+            f"backend must be a name (str), got {type(backend).__name__} {backend!r}; "
+            f"backends are: {choices(sorted(BACKENDS))}"
+        )
     if backend not in BACKENDS:
         raise MultipreviewError(
             f"unknown backend {backend!r}; backends are: {choices(sorted(BACKENDS))}"

@@ -47,9 +47,15 @@ class FastEvaluator(Evaluator):
         """
         super().__init__(robot, task, scene)
         max_threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+        ok = threads is None or (
+            isinstance(threads, int | np.integer) and not isinstance(threads, bool)
+        )
+        if not ok or (threads is not None and not 1 <= threads <= max_threads):
+            raise MultipreviewError(
+                f"threads must be None (all cores) or an integer in 1..{max_threads}, "
+                f"got {threads!r}"
+            )
         self.threads = max_threads if threads is None else int(threads)
-        if not 1 <= self.threads <= max_threads:
-            raise MultipreviewError(f"threads must be in 1..{max_threads}, got {threads}")
         self._joints = tuple(model_arrays(robot))[:5]
         self._rows = self.task.rows.astype(np.int64)
         self._generic = self.generic_ranks.astype(np.int64)

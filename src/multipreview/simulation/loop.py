@@ -8,6 +8,11 @@ limits. A controller that finds no safe sequence stops the hand safely: the run
 ends there, with the time and the reason. So does the safety monitor, which
 checks every next configuration before it is taken: a step that would bring a
 link into the object (S < 0) is not taken, the hand stops, and the link is named.
+
+Before the first step the start configuration q(0) must be inside the joint
+limits and out of collision (S >= 0), else :class:`StartError`. When the hand's
+position error first exceeds ``tracking_tolerance`` the run records one
+``tracking_lost`` event and goes on (such a run is not ``completed``).
 """
 
 from __future__ import annotations
@@ -19,13 +24,42 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.chart import task_residual
+from multipreview.errors import MultipreviewError
 from multipreview.kinematics import Configuration
 from multipreview.preview.base import Controller, ControlState
 from multipreview.simulation.config import SimulationConfig
-from multipreview.simulation.record import Run
+from multipreview.simulation.record import Embedded, Run
 
 if TYPE_CHECKING:
     from multipreview.scenario import Scenario
+
+
+class StartError(MultipreviewError):
+    """The start configuration q(0) is outside the joint limits or in collision."""
+
+
+def check_start(scenario: Scenario, robot: Any, e: Any) -> None:
+    """Check q(0) (its evaluation ``e``): inside the joint limits and S >= 0.
+
+    Raises:
+        StartError: naming the scenario, the joints out of limits or the link in collision.
+    """
+    q = e.Q[0]
+    where = f"scenario {scenario.name!r} ({scenario.source or 'built in Python'})"
+    qd = np.round(np.degrees(q), 2).tolist()
+    if not e.feasible[0]:
+        out = [robot.joint_names[j] for j in np.flatnonzero((q < robot.lower) | (q > robot.upper))]
+        raise StartError(
+            f"{where}: the start configuration q(0) = {qd} deg is outside the joint limits "
+            f"of {out}; change [task].initial_guess_deg"
+        )
+    if not e.S[0] >= 0:
+        link = int(np.argmin(e.distances[0]))
+        raise StartError(
+            f"{where}: the start configuration q(0) = {qd} deg is in collision: link {link + 1} "
+            f"({robot.tips[link]}) is at {e.distances[0][link]:+.4f} m from the scene "
+            f"(S = {e.S[0]:.4g}); change [task].initial_guess_deg or the scene"
+        )
 
 
 def _limit_speed(
@@ -58,7 +92,15 @@ class _Recorder:
         for key, value in values.items():
             self.rec[key].append(value)
 
-    def run(self, scenario: str, controller: str, nq: int, duration: float, tol: float) -> Run:
+    def run(
+        self,
+        scenario: str,
+        controller: str,
+        nq: int,
+        duration: float,
+        tol: float,
+        embedded: Embedded | None = None,
+    ) -> Run:
         """The record as a :class:`Run` (imaginary arms padded with NaN to the most previews)."""
         rec = self.rec
         p = max((len(x) for x in rec["sequence"]), default=0)
@@ -71,7 +113,8 @@ class _Recorder:
         arrays = {k: np.array(rec[k]) for k in self.KEYS if k not in ("imaginary", "sequence")}
         return Run(
             scenario=scenario, controller=controller, imaginary=imag, sequence=seq,
-            events=self.events, duration=duration, tracking_tolerance=tol, **arrays,
+            events=self.events, duration=duration, tracking_tolerance=tol,
+            embedded=embedded or Embedded(), **arrays,
         )  # fmt: skip
 
 
@@ -103,23 +146,28 @@ def simulate(
     """Run ``controller`` on ``scenario`` from its initial configuration.
 
     The safety monitor and the record use the controller's evaluator (one per run).
+    The run embeds the robot's URDF and the scenario's and scene's texts.
 
     Args:
         scenario: robot, path, scene, initial configuration.
         controller: the controller (reset here).
         config: period and duration (default: the scenario's ``[simulation]``).
         progress: show a progress bar (tqdm, only on a terminal).
+
+    Raises:
+        StartError: q(0) outside the joint limits or in collision (S < 0).
     """
     cfg = config or scenario.simulation
     robot, path, ev = controller.robot, controller.path, controller.field.evaluator
     duration = cfg.duration if cfg.duration is not None else path.duration
     steps = round(duration / cfg.period)
     q = scenario.initial_configuration.copy()
+    e = ev.evaluate(q)  # then each step's is the safety monitor's look at the next q
+    check_start(scenario, robot, e)
     controller.reset(q, 0.0)
     rec = _Recorder()
     bar = _progress(progress, steps + 1, f"{scenario.name}: {controller.name}")
-    was_colliding = False
-    e = ev.evaluate(q)  # then each step's is the safety monitor's look at the next q
+    was_colliding = lost = False
     pos_rows = controller.task.rows < 3
     for k in range(steps + 1):
         t = k * cfg.period
@@ -133,8 +181,12 @@ def simulate(
             rec.events.append({"kind": "collision", "t": t, "distances": e.distances[0].tolist()})
         was_colliding = colliding
         rot_err = float(np.linalg.norm(res[~pos_rows])) if (~pos_rows).any() else 0.0
+        hand_err = float(np.linalg.norm(res[pos_rows]))
+        if hand_err > cfg.tracking_tolerance and not lost:
+            rec.events.append({"kind": "tracking_lost", "t": t, "error_m": hand_err})
+            lost = True
         rec.add(
-            t=t, q=q.copy(), q_ref=out.q_ref, hand_error=float(np.linalg.norm(res[pos_rows])),
+            t=t, q=q.copy(), q_ref=out.q_ref, hand_error=hand_err,
             hand_rotation_error=rot_err, distances=e.distances[0], potential=float(e.potential[0]),
             volumes=e.volumes[0], amsi=float(e.amsi[0]), S=float(e.S[0]),
             imaginary=out.imaginary, sequence=out.sequence, step_time=elapsed,
@@ -155,9 +207,11 @@ def simulate(
         q, e = q_next, e_next
     if bar is not None:
         bar.close()
+    embedded = Embedded.of(scenario)
     return rec.run(
-        scenario.name, controller.name, robot.nq, steps * cfg.period, cfg.tracking_tolerance
-    )
+        scenario.name, controller.name, robot.nq, steps * cfg.period, cfg.tracking_tolerance,
+        embedded,
+    )  # fmt: skip
 
 
 def _advance(

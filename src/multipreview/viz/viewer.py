@@ -6,11 +6,17 @@ shapes are drawn with their potential shell (the shape grown by ``d_s``,
 translucent) and the hand path as a line. A run is replayed with meshcat's
 animation (play, pause and scrub in the browser's controls), and
 :meth:`RunViewer.html` gives a self-contained page that needs no server.
+
+A run file is viewed from what it embeds (:func:`run_parts`): the robot from its
+URDF text (no xacro), the scene from its TOML text, the path from the scenario
+text's ``[path]`` table; no file a run file names is opened.
 """
 
 from __future__ import annotations
 
+import tomllib
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import meshcat
@@ -24,9 +30,10 @@ from pinocchio.visualize import MeshcatVisualizer
 from multipreview.errors import MultipreviewError
 from multipreview.kinematics import Configuration, TaskSpace
 from multipreview.manipulability import avoidance_ellipsoids
-from multipreview.robot import Robot
+from multipreview.path import parse_path
+from multipreview.robot import Robot, robot_from_urdf
 from multipreview.scenario import Scenario
-from multipreview.scene import Scene, Shape
+from multipreview.scene import Scene, SceneError, Shape, scene_from_text
 from multipreview.simulation import Run
 
 #: Colours of the imaginary manipulators (RGBA), nearest future first.
@@ -127,36 +134,114 @@ def draw_avoidance_ellipsoids(
     return drawn
 
 
+@dataclass(frozen=True)
+class ViewParts:
+    """What a view draws.
+
+    Attributes:
+        name: the scenario's name.
+        robot: the arm.
+        scene: the object and obstacles (None: not drawn).
+        path: ``(K, 3)`` points of the hand path [m].
+        start: ``(nq,)`` the configuration shown first [rad].
+    """
+
+    name: str
+    robot: Robot
+    scene: Scene | None
+    path: NDArray[np.float64]
+    start: NDArray[np.float64]
+
+
+def scenario_parts(scenario: Scenario) -> ViewParts:
+    """The parts of a scenario (its robot, scene, path and q(0))."""
+    path = scenario.path.position(np.linspace(0.0, scenario.duration, 200))
+    return ViewParts(
+        scenario.name, scenario.robot, scenario.scene, path, scenario.initial_configuration
+    )
+
+
+def _embedded_scene(text: str) -> Scene | None:
+    """The scene of a run file's TOML text; a mesh shape (a file) is refused."""
+    if not text:
+        return None
+    try:
+        shapes = tomllib.loads(text).get("shapes", [])
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"the run file's scene: not valid TOML: {exc}") from exc
+    if isinstance(shapes, list) and any(isinstance(s, dict) and "file" in s for s in shapes):
+        raise SceneError("the run file's scene names a mesh file; run files embed no files")
+    return scene_from_text(text, "<the run file's scene>")
+
+
+def _embedded_path(run: Run, robot: Robot) -> NDArray[np.float64]:
+    """The hand path of the scenario text's ``[path]``, else the hand's recorded positions."""
+    try:
+        table = tomllib.loads(run.embedded.scenario_text).get("path", {})
+        line = parse_path(table, "the run file's scenario: [path]")
+        return line.position(np.linspace(0.0, line.duration, 200))
+    except (tomllib.TOMLDecodeError, MultipreviewError):
+        return np.array([Configuration(robot, q).tip_positions()[-1] for q in run.q])
+
+
+def run_parts(run: Run) -> ViewParts:
+    """The parts of a run rebuilt from the texts it embeds (nothing it names is opened).
+
+    Raises:
+        MultipreviewError: the run embeds no robot (an older run file: give a
+            scenario), or its URDF or scene text is invalid or does not fit the run.
+    """
+    emb = run.embedded
+    if not emb.urdf:
+        raise MultipreviewError(
+            "the run file embeds no robot (written by an older multipreview); "
+            "give the scenario with --scenario NAME|FILE"
+        )
+    robot = robot_from_urdf(emb.urdf, hand=emb.hand or None)
+    if robot.nq != run.q.shape[1]:
+        raise MultipreviewError(
+            f"the embedded robot has {robot.nq} joints, the run's q has {run.q.shape[1]}"
+        )
+    return ViewParts(
+        run.scenario, robot, _embedded_scene(emb.scene_text), _embedded_path(run, robot), run.q[0]
+    )
+
+
 class RunViewer:
     """A run in meshcat: actual arm, imaginary arms, scene, path; animated."""
 
     def __init__(
-        self, scenario: Scenario, previews: int = 3, vis: meshcat.Visualizer | None = None
+        self,
+        scenario: Scenario | ViewParts,
+        previews: int = 3,
+        vis: meshcat.Visualizer | None = None,
     ):
         """Set up the scene.
 
         Args:
-            scenario: the run's scenario (robot, scene, path).
+            scenario: the run's scenario (robot, scene, path), or the parts of a run
+                file (:func:`run_parts`).
             previews: how many imaginary manipulators to prepare.
             vis: a meshcat visualizer (default: a new one, with its own local server).
         """
-        self.scenario = scenario
+        parts = scenario if isinstance(scenario, ViewParts) else scenario_parts(scenario)
+        self.parts = parts
         self.vis = vis or meshcat.Visualizer()
-        robot = scenario.robot
+        robot = parts.robot
         self.actual = _robot_visualizer(robot, self.vis, "actual")
         self.ghosts = [
             _robot_visualizer(robot, self.vis, f"imaginary_{i + 1}", GHOST_COLORS[i % 3])
             for i in range(previews)
         ]
-        draw_scene(self.vis, scenario.scene)
-        path = scenario.path.position(np.linspace(0.0, scenario.duration, 200))
+        if parts.scene is not None:
+            draw_scene(self.vis, parts.scene)
         self.vis["path"].set_object(
             g.Line(
-                g.PointsGeometry(path.T.astype(np.float32)),
+                g.PointsGeometry(parts.path.T.astype(np.float32)),
                 g.LineBasicMaterial(color=0x000000, linewidth=2),
             )
         )
-        self.show(scenario.initial_configuration)
+        self.show(parts.start)
 
     def show(self, q: ArrayLike, imaginary: ArrayLike | None = None) -> None:
         """The actual arm at ``q``; imaginary arms at the rows of ``imaginary`` (NaN: hidden)."""
@@ -175,7 +260,8 @@ class RunViewer:
             The number of frames.
         """
         anim = Animation(default_framerate=fps)
-        step = max(1, round(1.0 / (fps * max(float(np.diff(run.t[:2])[0]), 1e-9))))
+        dt = run.period if run.t.size > 1 and run.period > 0 else 1.0 / fps
+        step = max(1, round(1.0 / (fps * max(dt, 1e-9))))
         frames = range(0, run.t.size, step)
         for f, k in enumerate(frames):
             with anim.at_frame(self.vis, f) as frame:
