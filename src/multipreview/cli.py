@@ -266,6 +266,16 @@ def _times(text: str) -> list[float]:
     return times
 
 
+def _check_grid(chart: Any, step: float, deg: float, flag: str) -> None:
+    """Refuse a grid too fine for the chart's joint ranges, naming the flag."""
+    from multipreview.distribution import grid_axes
+
+    try:
+        grid_axes(chart, step)
+    except MultipreviewError as exc:
+        raise MultipreviewError(f"{flag} {deg:g}: {exc}") from exc
+
+
 def _grid_step(deg: float, flag: str) -> float:
     """A map grid step given in degrees, checked by :func:`~.distribution.check_step` [rad]."""
     from multipreview.distribution import check_step
@@ -277,7 +287,7 @@ def _grid_step(deg: float, flag: str) -> float:
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
-    from multipreview.distribution import CAUSE_NAMES, amsip_map, grid_axes
+    from multipreview.distribution import CAUSE_NAMES, amsip_map
     from multipreview.ga import GAConfig, GeneticAlgorithm
     from multipreview.scenario import load_scenario
     from multipreview.viz.figures import map_figure
@@ -289,7 +299,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
     if outside:
         raise ShapeError(f"--t {outside}: outside the path's [0, {scen.duration}] s")
     field = scen.field()
-    grid_axes(field.chart, step)  # too fine a grid is refused before any map
+    _check_grid(field.chart, step, args.step, "--step")  # before any map
     out.mkdir(parents=True, exist_ok=True)
     for t in args.t:
         target = scen.path.target(t)
@@ -316,7 +326,6 @@ def _cmd_map(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from multipreview.compare import check_controllers, compare, comparison_maps
-    from multipreview.distribution import grid_axes
     from multipreview.scenario import load_scenario
     from multipreview.simulation import SimulationConfig
 
@@ -339,7 +348,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         period=period, duration=args.duration, tracking_tolerance=base.tracking_tolerance
     )
     if step is not None:
-        grid_axes(scen.field().chart, step)  # too fine a grid is refused before any run
+        _check_grid(scen.field().chart, step, args.map_step, "--map-step")  # before any run
     result = compare(
         scen, args.out, names, args.seed, config, progress=not args.quiet,
         log=lambda line: print(line, flush=True),

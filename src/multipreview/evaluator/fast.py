@@ -44,6 +44,9 @@ class FastEvaluator(Evaluator):
             task: the hand's task rows.
             scene: the object and obstacles.
             threads: numba threads for a batch; ``None`` uses all cores.
+
+        Raises:
+            MultipreviewError: ``threads`` not None or an integer in 1..NUMBA_NUM_THREADS.
         """
         super().__init__(robot, task, scene)
         max_threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]

@@ -201,7 +201,11 @@ class Run:
         except OSError as exc:
             raise MultipreviewError(f"{path}: cannot read the run file: {exc}") from exc
         if not head.startswith(ZIP_MAGIC):
-            what = "a single .npy array" if head.startswith(NPY_MAGIC) else f"starts {head!r}"
+            what = f"it starts {head!r}"
+            if head.startswith(NPY_MAGIC):
+                what = "it is a single .npy array"
+            elif not head:
+                what = "it is empty"
             raise MultipreviewError(
                 f"{path}: not a multipreview run file (a .npz written by compare): {what}"
             )
