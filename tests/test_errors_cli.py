@@ -260,7 +260,7 @@ def test_backend_must_be_a_name(planar4):
     with pytest.raises(MultipreviewError, match=r"backend must be a name \(str\), got list"):
         make_evaluator(planar4, "x y", scene, ["fast"])  # type: ignore[arg-type]
     for threads in (0, 1.5, True, "2"):
-        with pytest.raises(MultipreviewError, match="threads must be None .* or an integer"):
+        with pytest.raises(MultipreviewError, match=r"threads must be None .* or an integer"):
             make_evaluator(planar4, "x y", scene, "fast", threads=threads)
 
 
@@ -293,5 +293,7 @@ def test_scenario_trusted_key(tmp_path):
     scen = load_scenario(path)
     assert scen.trusted and scen.robot.name == "planar4"
     path.write_text(path.read_text().replace("trusted = true", 'trusted = "yes"'))
-    with pytest.raises(ScenarioError, match=r"\[robot\]\.trusted: expected true or false, got 'yes'"):
+    with pytest.raises(
+        ScenarioError, match=r"\[robot\]\.trusted: expected true or false, got 'yes'"
+    ):
         load_scenario(path)

@@ -328,6 +328,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from multipreview.compare import check_controllers, compare, comparison_maps
     from multipreview.scenario import load_scenario
     from multipreview.simulation import SimulationConfig
+    from multipreview.simulation.loop import check_start
 
     names = check_controllers(args.controllers)  # every argument checked before any work
     out = check_out_dir(args.out, "--out")
@@ -349,6 +350,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     )
     if step is not None:
         _check_grid(scen.field().chart, step, args.map_step, "--map-step")  # before any run
+    field = scen.field()
+    check_start(scen, scen.robot, field.evaluator.evaluate(scen.initial_configuration))
     result = compare(
         scen, args.out, names, args.seed, config, progress=not args.quiet,
         log=lambda line: print(line, flush=True),
