@@ -26,6 +26,9 @@ from numpy.typing import NDArray
 from multipreview.errors import MultipreviewError, ShapeError
 from multipreview.robot import Robot, load_robot
 
+#: Most control steps ``compare`` runs per controller (duration / period).
+MAX_STEPS = 10**7
+
 
 def _xacro_arg(text: str) -> tuple[str, str]:
     name, sep, value = text.partition("=")
@@ -348,6 +351,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     config = SimulationConfig(
         period=period, duration=args.duration, tracking_tolerance=base.tracking_tolerance
     )
+    steps = (config.duration or scen.duration) / period
+    if steps > MAX_STEPS:
+        raise MultipreviewError(
+            f"--duration {config.duration or scen.duration:g} s at a period of {period:g} s "
+            f"is {steps:.3g} steps per controller; the limit is {MAX_STEPS:.0e}"
+        )
     if step is not None:
         _check_grid(scen.field().chart, step, args.map_step, "--map-step")  # before any run
     field = scen.field()
