@@ -39,7 +39,7 @@ FLAGS = {
         "--backend": 1,
         "--json": 0,
         "--trusted": 0,
-    },  # fmt: skip
+    },
     "map": {"--t": 1, "--out": 1, "--step": 1, "--no-ga": 0, "--seed": 1},
     "compare": {
         "--out": 1,
@@ -50,7 +50,7 @@ FLAGS = {
         "--map-step": 1,
         "--map-every": 1,
         "--no-maps": 0,
-    },  # fmt: skip
+    },
 }
 BASE = {
     "info": (["info", "planar4", "--json"], []),

@@ -92,15 +92,17 @@ numbers = st.one_of(
 )
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
 def _numeric_leaves(table: dict[str, Any]) -> list[tuple[dict[str, Any], str]]:
     """(table, key) of every number or list of numbers, at any depth."""
     found = []
     for key, v in table.items():
         if isinstance(v, dict):
             found += _numeric_leaves(v)
-        elif isinstance(v, int | float) and not isinstance(v, bool):
-            found.append((table, key))
-        elif isinstance(v, list) and v and all(isinstance(x, int | float) for x in v):
+        elif _is_number(v) or (isinstance(v, list) and v and all(map(_is_number, v))):
             found.append((table, key))
     return found
 
