@@ -11,7 +11,9 @@ a run stays short: ``compare ... --duration 0.05 --no-maps --controllers NoPrevi
 
 from __future__ import annotations
 
+import os
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -92,16 +94,23 @@ def argument_lists(draw: st.DrawFn, command: str) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def paths(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+def paths(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
+    """The placeholders' paths; the tests run in a scratch folder (a value may be an --out)."""
     root = tmp_path_factory.mktemp("contract_cli")
     (root / "text.npy").write_text("not an array\n")
     (root / "folder").mkdir()
-    return {
-        FILE: str(root / "text.npy"),
-        FOLDER: str(root / "folder"),
-        MISSING: str(root / "missing" / "x.toml"),
-        OUT: str(root / "out"),
-    }
+    (root / "cwd").mkdir()
+    cwd = Path.cwd()
+    os.chdir(root / "cwd")
+    try:
+        yield {
+            FILE: str(root / "text.npy"),
+            FOLDER: str(root / "folder"),
+            MISSING: str(root / "missing" / "x.toml"),
+            OUT: str(root / "out"),
+        }
+    finally:
+        os.chdir(cwd)
 
 
 def _check(argv: list[str], paths: dict[str, str], capsys: pytest.CaptureFixture[str]) -> None:
@@ -153,3 +162,4 @@ def test_compare_exits_0_or_2(argv, paths, capsys):
 
 def test_paths_are_substituted(paths):
     assert Path(paths[FILE]).is_file() and Path(paths[FOLDER]).is_dir()
+    assert Path.cwd().name == "cwd"  # relative --out values land in the scratch folder
