@@ -18,13 +18,17 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.errors import MultipreviewError, ShapeError
 from multipreview.robot import Robot, load_robot
+
+if TYPE_CHECKING:
+    from multipreview.simulation import Run
+    from multipreview.viz.viewer import ViewParts
 
 #: Most control steps ``compare`` runs per controller (duration / period).
 MAX_STEPS = 10**7
@@ -372,7 +376,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def _view_parts(args: argparse.Namespace, run: Any) -> Any:
+def _view_parts(args: argparse.Namespace, run: Run) -> ViewParts:
     """What to draw: the ``--scenario`` given, else what the run file embeds.
 
     A path stored in the run file is never opened: an older run file without an
@@ -481,6 +485,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-ga", action="store_true", help="do not mark the GA's peaks")
     p.add_argument("--seed", type=_seed, default=0, help="GA seed (an integer >= 0)")
     p.set_defaults(func=_cmd_map)
+    _add_compare_parser(sub)
+    _add_view_parser(sub)
+    return parser
+
+
+def _add_compare_parser(sub: Any) -> None:
+    """The ``compare`` command's arguments."""
     help_text = "run the four controllers on a scenario; write figures and a summary"
     p = sub.add_parser("compare", help=help_text, description=help_text)
     p.add_argument("scenario", help="scenario name (pa10-paper, planar4) or TOML file")
@@ -511,6 +522,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-maps", action="store_true", help="skip the AMSIP maps")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_compare)
+
+
+def _add_view_parser(sub: Any) -> None:
+    """The ``view`` command's arguments."""
     help_text = "show a run in meshcat (browser), or write a self-contained replay page"
     p = sub.add_parser("view", help=help_text, description=help_text)
     p.add_argument("run", help="a run file written by compare (runs/NAME.npz)")
@@ -526,7 +541,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--screenshot", help="with --html: also render it to this PNG (headless Chromium)"
     )
     p.set_defaults(func=_cmd_view)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:

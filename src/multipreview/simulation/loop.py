@@ -87,6 +87,13 @@ class _Recorder:
     def __init__(self) -> None:
         self.rec: dict[str, list[Any]] = {k: [] for k in self.KEYS}
         self.events: list[dict[str, Any]] = []
+        self.lost = False
+
+    def track(self, t: float, error: float, tolerance: float) -> None:
+        """Record one ``tracking_lost`` event, at the first hand error above ``tolerance``."""
+        if error > tolerance and not self.lost:
+            self.events.append({"kind": "tracking_lost", "t": t, "error_m": error})
+            self.lost = True
 
     def add(self, **values: Any) -> None:
         for key, value in values.items():
@@ -167,7 +174,7 @@ def simulate(
     controller.reset(q, 0.0)
     rec = _Recorder()
     bar = _progress(progress, steps + 1, f"{scenario.name}: {controller.name}")
-    was_colliding = lost = False
+    was_colliding = False
     pos_rows = controller.task.rows < 3
     for k in range(steps + 1):
         t = k * cfg.period
@@ -182,9 +189,7 @@ def simulate(
         was_colliding = colliding
         rot_err = float(np.linalg.norm(res[~pos_rows])) if (~pos_rows).any() else 0.0
         hand_err = float(np.linalg.norm(res[pos_rows]))
-        if hand_err > cfg.tracking_tolerance and not lost:
-            rec.events.append({"kind": "tracking_lost", "t": t, "error_m": hand_err})
-            lost = True
+        rec.track(t, hand_err, cfg.tracking_tolerance)
         rec.add(
             t=t, q=q.copy(), q_ref=out.q_ref, hand_error=hand_err,
             hand_rotation_error=rot_err, distances=e.distances[0], potential=float(e.potential[0]),

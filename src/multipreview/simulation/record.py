@@ -105,7 +105,8 @@ class Run:
         imaginary: ``(T, p, nq)`` imaginary manipulators' configurations (NaN: none).
         sequence: ``(T, p)`` chosen peak indices (-1: none).
         step_time: ``(T,)`` the controller's compute time per step [s].
-        events: collisions, speed and joint-limit events, and the safe stop, in order.
+        events: collisions, speed and joint-limit events, the first loss of tracking
+            (``tracking_lost``: ``t``, ``error_m``) and the safe stop, in order.
         duration: the simulated time asked for [s] (the run may end earlier).
         tracking_tolerance: hand position error above which the hand has lost the path [m].
         embedded: robot, scenario and scene texts, for viewing the run on its own.
