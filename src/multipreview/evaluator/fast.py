@@ -53,12 +53,21 @@ class FastEvaluator(Evaluator):
             closed_form: singular values of two-column avoidance matrices in closed
                 form (faster; volumes agree with the SVD's to ~1e-15 relative, not
                 bit for bit with the default Jacobi sweeps).
+
+        Raises:
+            MultipreviewError: ``threads`` not None or an integer in 1..NUMBA_NUM_THREADS.
         """
         super().__init__(robot, task, scene)
         max_threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+        ok = threads is None or (
+            isinstance(threads, int | np.integer) and not isinstance(threads, bool)
+        )
+        if not ok or (threads is not None and not 1 <= threads <= max_threads):
+            raise MultipreviewError(
+                f"threads must be None (all cores) or an integer in 1..{max_threads}, "
+                f"got {threads!r}"
+            )
         self.threads = max_threads if threads is None else int(threads)
-        if not 1 <= self.threads <= max_threads:
-            raise MultipreviewError(f"threads must be in 1..{max_threads}, got {threads}")
 
         caps, analytic_link = _link_capsules(self.shapes)
         obstacles, analytic_obs = _obstacles(scene)
