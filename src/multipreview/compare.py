@@ -14,6 +14,7 @@ import numpy as np
 
 from multipreview.errors import MultipreviewError, choices
 from multipreview.preview import CONTROLLERS
+from multipreview.preview.registry import available_controllers
 from multipreview.scenario import Scenario
 from multipreview.simulation import Run, SimulationConfig, simulate, summary_table
 
@@ -39,10 +40,11 @@ def check_controllers(names: Sequence[str] | None) -> list[str]:
         MultipreviewError: an unknown name (the valid ones listed).
     """
     chosen = list(names) if names else list(CONTROLLERS)
-    unknown = [n for n in chosen if n not in CONTROLLERS]
+    known = available_controllers()
+    unknown = [n for n in chosen if n not in known]
     if unknown or not chosen:
         raise MultipreviewError(
-            f"unknown controller(s) {choices(unknown)}; controllers are: {choices(CONTROLLERS)}"
+            f"unknown controller(s) {choices(unknown)}; controllers are: {choices(known)}"
         )
     return chosen
 

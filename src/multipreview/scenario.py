@@ -51,7 +51,8 @@ from multipreview.field import ChartField
 from multipreview.ga import GAConfig
 from multipreview.kinematics import TaskSpace
 from multipreview.path import HandPath, LinePath, PathError, parse_path
-from multipreview.preview import CONTROLLERS, OPTION_TABLES, Controller, ControllerSettings, Gains
+from multipreview.preview import OPTION_TABLES, Controller, ControllerSettings, Gains
+from multipreview.preview.registry import available_controllers
 from multipreview.robot import Robot, data_dir, load_robot
 from multipreview.scene import Scene, builtin_scenes, load_scene
 from multipreview.simulation.config import SimulationConfig
@@ -176,14 +177,15 @@ class Scenario:
         Raises:
             ScenarioError: unknown controller name (the valid ones listed).
         """
-        if name not in CONTROLLERS:
+        controllers = available_controllers()
+        if name not in controllers:
             raise ScenarioError(
-                f"unknown controller {name!r}; controllers are: {choices(CONTROLLERS)}"
+                f"unknown controller {name!r}; controllers are: {choices(controllers)}"
             )
         settings = self.settings
         if seed is not None:
             settings = dataclasses.replace(settings, ga=dataclasses.replace(settings.ga, seed=seed))
-        return CONTROLLERS[name].from_settings(self.path, self.field(backend), settings)
+        return controllers[name].from_settings(self.path, self.field(backend), settings)
 
     @property
     def duration(self) -> float:

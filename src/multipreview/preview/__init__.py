@@ -1,5 +1,6 @@
 """Preview control: no preview, single and multi preview, and a global reference."""
 
+from multipreview.peers.config import PEER_OPTION_TABLES
 from multipreview.preview.base import (
     Controller,
     ControllerSettings,
@@ -26,6 +27,7 @@ OPTION_TABLES: dict[str, type] = {
     "no_preview": NoPreviewConfig,
     "preview": PreviewConfig,
     "global": GlobalConfig,
+    **PEER_OPTION_TABLES,
 }
 
 __all__ = [
