@@ -32,7 +32,7 @@ FAR = 'name = "far"\nrole = "target"\ntype = "sphere"\nradius = 0.05\nxyz = [3.0
 #: null-space motion on the path below; 3.4 cm from every link at t = 0
 BOX = (
     'name = "box"\ntype = "box"\nsize = [0.1, 0.1, 0.1]\nxyz = [-0.693, -0.029, 0.897]'
-    '\ncolor = [0.8, 0.3, 0.25, 1.0]'
+    "\ncolor = [0.8, 0.3, 0.25, 1.0]"
 )
 
 
@@ -152,3 +152,20 @@ def test_compare_cli_runs_ours_and_the_peers(tmp, capsys):
     doc = json.loads((out / "summary.json").read_text())
     assert list(doc["controllers"]) == ["MultiPreview", "PinkBarrier", "MinkAvoid"]
     assert "PinkBarrier" in capsys.readouterr().out
+
+
+def test_peer_benchmark_times_the_peers_and_no_preview():
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_peers.py"
+    out = subprocess.run(
+        [sys.executable, str(script), "--quick"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    )
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert result["bench"] == "peers" and result["missing"] == []
+    assert set(result["step_median_s"]) == {"NoPreview", *PEER_NAMES}

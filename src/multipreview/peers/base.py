@@ -25,7 +25,6 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from multipreview.chart import HandTarget
 from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
 from multipreview.kinematics import TaskSpace
@@ -39,10 +38,22 @@ class PeerError(MultipreviewError):
     """A peer controller cannot be built for this robot or scene, or its QP failed."""
 
 
+class Target(NamedTuple):
+    """A hand target without :class:`~multipreview.chart.HandTarget`'s checks (the hot path).
+
+    Attributes:
+        position: ``(3,)`` [m].
+        rotation: ``(3, 3)`` rotation matrix (world from hand).
+    """
+
+    position: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+
+
 def hand_error(
     position: NDArray[np.float64],
     rotation: NDArray[np.float64],
-    target: HandTarget,
+    target: Target,
     task: TaskSpace,
 ) -> NDArray[np.float64]:
     """The hand error in the task rows ``(m,)`` [m, rad]: ``p - p_d`` and ``log3(R R_d^T)``.
@@ -60,7 +71,7 @@ def hand_error(
 def hand_error_jacobian(
     rotation: NDArray[np.float64],
     jacobian: NDArray[np.float64],
-    target: HandTarget,
+    target: Target,
     task: TaskSpace,
 ) -> NDArray[np.float64]:
     """Jacobian ``(m, nv)`` of :func:`hand_error`.
@@ -167,7 +178,7 @@ class PeerController(Controller):
         return t - last
 
     @abstractmethod
-    def solve(self, q: NDArray[np.float64], target: HandTarget, dt: float) -> NDArray[np.float64]:
+    def solve(self, q: NDArray[np.float64], target: Target, dt: float) -> NDArray[np.float64]:
         """The library's joint velocity ``(nq,)`` [rad/s] towards ``target`` within ``dt`` [s].
 
         Raises:
@@ -180,7 +191,8 @@ class PeerController(Controller):
         q = np.array(state.conf.q)
         out = self.reference(state)
         try:
-            v = self.solve(q, self.path.target(state.t + dt), dt)
+            t = state.t + dt  # the libraries' tasks are dead-beat: reach the next target
+            v = self.solve(q, Target(self.path.position(t), self.path.rotation_at(t)), dt)
         except PeerError as exc:
             out.stop = f"{self.name}: {exc}"
             v = np.zeros_like(q)

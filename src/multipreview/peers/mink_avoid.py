@@ -21,13 +21,13 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.chart import HandTarget
 from multipreview.field import ChartField
 from multipreview.kinematics import TaskSpace
 from multipreview.path import HandPath
 from multipreview.peers.base import (
     PeerController,
     PeerError,
+    Target,
     hand_error,
     hand_error_jacobian,
     task_costs,
@@ -167,7 +167,7 @@ class MinkHandTask(mink.Task):
         super().__init__(cost=cost, gain=1.0, lm_damping=0.0)
         self.body = body
         self.task = task
-        self.target: HandTarget | None = None
+        self.target: Target | None = None
 
     def compute_error(self, configuration: mink.Configuration) -> NDArray[np.float64]:
         """``e(q)`` ``(m,)`` [m, rad] (mink drives ``J dq = -e``)."""
@@ -245,7 +245,7 @@ class MinkAvoid(PeerController):
         super().prepare(state)
         self.posture_task.set_target(self._qpos(self.q0))
 
-    def solve(self, q: NDArray[np.float64], target: HandTarget, dt: float) -> NDArray[np.float64]:
+    def solve(self, q: NDArray[np.float64], target: Target, dt: float) -> NDArray[np.float64]:
         """``mink.solve_ik`` at ``q`` towards ``target`` [rad/s]."""
         self.configuration.update(self._qpos(q))
         self.hand_task.target = target

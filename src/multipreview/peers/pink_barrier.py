@@ -18,13 +18,13 @@ from pink.barriers import SelfCollisionBarrier
 from pink.exceptions import PinkError
 from pink.tasks import PostureTask, Task
 
-from multipreview.chart import HandTarget
 from multipreview.field import ChartField
 from multipreview.kinematics import TaskSpace
 from multipreview.path import HandPath
 from multipreview.peers.base import (
     PeerController,
     PeerError,
+    Target,
     guarded_pairs,
     hand_error,
     hand_error_jacobian,
@@ -46,7 +46,7 @@ class PinkHandTask(Task):
         super().__init__(cost=cost, gain=1.0, lm_damping=0.0)
         self.frame_id = frame_id
         self.task = task
-        self.target: HandTarget | None = None
+        self.target: Target | None = None
 
     def compute_error(self, configuration: pink.Configuration) -> NDArray[np.float64]:
         """``e(q)`` ``(m,)`` [m, rad] (pink drives ``J dq = -e``)."""
@@ -152,7 +152,7 @@ class PinkBarrier(PeerController):
         super().prepare(state)
         self.posture_task.set_target(self.q0)
 
-    def solve(self, q: NDArray[np.float64], target: HandTarget, dt: float) -> NDArray[np.float64]:
+    def solve(self, q: NDArray[np.float64], target: Target, dt: float) -> NDArray[np.float64]:
         """``pink.solve_ik`` at ``q`` towards ``target`` [rad/s]."""
         self.configuration.update(q)
         self.hand_task.target = target
