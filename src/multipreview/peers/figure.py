@@ -1,0 +1,92 @@
+"""The README's "Against pink and mink" figure: S and the closest link over time.
+
+Reads the runs that ``multipreview compare`` wrote (``DIR/runs/NAME.npz``) for one
+or more scenarios and draws, per scenario, S(t) and the smallest link-object
+distance d(t) of every controller, with the scene's ``d_s`` and the peers' 2 cm
+margin marked::
+
+    python -m multipreview.peers.figure docs/peers.png out/pa10-paper out/planar4
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from multipreview.errors import MultipreviewError
+from multipreview.peers.config import PinkConfig
+from multipreview.scene import load_scene
+from multipreview.simulation import Run
+
+#: line styles: ours solid; the peers dashed (pink) and dotted and wider (mink), so that
+#: where they coincide both stay visible
+_STYLES = {"PinkBarrier": ("--", 1.4), "MinkAvoid": (":", 3.0)}
+
+
+def _runs(folder: Path) -> dict[str, Run]:
+    """Every run of a compare output folder, by controller name.
+
+    Raises:
+        MultipreviewError: the folder has no runs.
+    """
+    files = sorted((folder / "runs").glob("*.npz"))
+    if not files:
+        raise MultipreviewError(f"{folder}: no runs/*.npz (run multipreview compare first)")
+    return {f.stem: Run.load(f) for f in files}
+
+
+def peers_figure(folders: Sequence[Path], out: Path, scenes: Sequence[str]) -> Path:
+    """Draw S(t) and min d(t) per scenario (one column each) to ``out`` (PNG).
+
+    Args:
+        folders: compare output folders, one per scenario.
+        out: the PNG file.
+        scenes: the scene of each folder (for ``d_s``).
+    """
+    fig, axes = plt.subplots(2, len(folders), figsize=(6.0 * len(folders), 6.5), squeeze=False)
+    for col, (folder, scene) in enumerate(zip(folders, scenes, strict=True)):
+        runs = _runs(folder)
+        d_s = load_scene(scene).safety_distance
+        ax_s, ax_d = axes[0, col], axes[1, col]
+        for name, run in runs.items():
+            style, width = _STYLES.get(name, ("-", 1.4))
+            ax_s.plot(run.t, run.S, style, label=name, lw=width)
+            ax_d.plot(run.t, run.distances.min(axis=1), style, label=name, lw=width)
+        ax_d.axhline(d_s, color="k", lw=0.8, ls=":", label=f"d_s = {d_s:g} m")
+        ax_d.axhline(PinkConfig().d_min, color="r", lw=0.8, ls=":", label="peers' margin 0.02 m")
+        ax_s.set_title(f"{runs[next(iter(runs))].scenario}: S(t)")
+        ax_s.set_ylabel("S")
+        ax_d.set_title("closest link to the scene")
+        ax_d.set_ylabel("min distance [m]")
+        ax_d.set_xlabel("t [s]")
+        ax_d.set_ylim(bottom=0.0)
+        for ax in (ax_s, ax_d):
+            ax.grid(alpha=0.3)
+        ax_s.legend(fontsize=8)
+        ax_d.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m multipreview.peers.figure OUT.png DIR [DIR ...]`` (DIR named after its scene)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if len(args) < 2:
+        print("usage: python -m multipreview.peers.figure OUT.png DIR [DIR ...]", file=sys.stderr)
+        return 2
+    folders = [Path(a) for a in args[1:]]
+    peers_figure(folders, Path(args[0]), [f.name for f in folders])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
