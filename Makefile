@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test lint typecheck pytest clean urdf figures
+.PHONY: demo test lint typecheck pytest clean urdf figures figures-peers
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -47,3 +47,12 @@ figures: $(VENV)/.installed
 	$(BIN)/multipreview compare planar4 --out docs/planar4 --quiet --no-maps
 	$(BIN)/multipreview map pa10-paper --t 0,9 --out docs/maps
 	$(BIN)/multipreview view docs/pa10-paper/runs/MultiPreview.npz --html docs/pa10-paper/replay.html --screenshot docs/pa10-paper/replay.png
+
+# The README's "Against pink and mink": ours and the peers on three scenarios (docs/peers/).
+PEER_RUN = compare --controllers NoPreview,SinglePreview,MultiPreview,GlobalReference,PinkBarrier,MinkAvoid --no-maps --quiet
+figures-peers: $(VENV)/.installed-dev
+	$(BIN)/multipreview $(PEER_RUN) pa10-paper --out out/peers/pa10-paper
+	$(BIN)/multipreview $(PEER_RUN) planar4 --out out/peers/planar4
+	$(BIN)/multipreview $(PEER_RUN) docs/peers/pa10-box.toml --out out/peers/pa10-box
+	$(BIN)/python -m multipreview.peers.figure docs/peers/peers.png out/peers/pa10-paper out/peers/planar4 out/peers/pa10-box=docs/peers/pa10-box_scene.toml
+	for s in pa10-paper planar4 pa10-box; do cp out/peers/$$s/summary.md docs/peers/$$s.md; cp out/peers/$$s/summary.json docs/peers/$$s.json; done

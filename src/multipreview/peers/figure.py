@@ -5,11 +5,16 @@ or more scenarios and draws, per scenario, S(t) and the smallest link-object
 distance d(t) of every controller, with the scene's ``d_s`` and the peers' 2 cm
 margin marked::
 
-    python -m multipreview.peers.figure docs/peers.png out/pa10-paper out/planar4
+    python -m multipreview.peers.figure docs/peers/peers.png out/pa10-paper out/planar4 \
+        out/pa10-box=docs/peers/pa10-box_scene.toml
+
+A folder is named after its scene (``out/planar4``: scene ``planar4``) unless
+``=SCENE`` gives it.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -30,15 +35,18 @@ _STYLES = {"PinkBarrier": ("--", 1.4), "MinkAvoid": (":", 3.0)}
 
 
 def _runs(folder: Path) -> dict[str, Run]:
-    """Every run of a compare output folder, by controller name.
+    """Every run of a compare output folder, by controller name (``summary.json``'s order).
 
     Raises:
         MultipreviewError: the folder has no runs.
     """
-    files = sorted((folder / "runs").glob("*.npz"))
+    files = {f.stem: f for f in (folder / "runs").glob("*.npz")}
     if not files:
         raise MultipreviewError(f"{folder}: no runs/*.npz (run multipreview compare first)")
-    return {f.stem: Run.load(f) for f in files}
+    summary = folder / "summary.json"
+    order = list(json.loads(summary.read_text())["controllers"]) if summary.is_file() else []
+    names = [n for n in order if n in files] + sorted(set(files) - set(order))
+    return {n: Run.load(files[n]) for n in names}
 
 
 def peers_figure(folders: Sequence[Path], out: Path, scenes: Sequence[str]) -> Path:
@@ -78,13 +86,17 @@ def peers_figure(folders: Sequence[Path], out: Path, scenes: Sequence[str]) -> P
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m multipreview.peers.figure OUT.png DIR [DIR ...]`` (DIR named after its scene)."""
+    """``python -m multipreview.peers.figure OUT.png DIR[=SCENE] ...``."""
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) < 2:
-        print("usage: python -m multipreview.peers.figure OUT.png DIR [DIR ...]", file=sys.stderr)
+        print("usage: python -m multipreview.peers.figure OUT.png DIR[=SCENE] ...", file=sys.stderr)
         return 2
-    folders = [Path(a) for a in args[1:]]
-    peers_figure(folders, Path(args[0]), [f.name for f in folders])
+    folders, scenes = [], []
+    for arg in args[1:]:
+        folder, _, scene = arg.partition("=")
+        folders.append(Path(folder))
+        scenes.append(scene or Path(folder).name)
+    peers_figure(folders, Path(args[0]), scenes)
     return 0
 
 
