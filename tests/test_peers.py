@@ -145,13 +145,28 @@ def test_peer_settings_are_checked(tmp):
     assert isinstance(ctrl, MinkAvoid) and ctrl.config.collision_gain == 0.5
 
 
-def test_compare_cli_runs_ours_and_the_peers(tmp, capsys):
+@pytest.fixture(scope="module")
+def short_comparison(tmp):
     out = tmp / "cmp"
     argv = ["compare", "pa10-paper", "--out", str(out), "--duration", "0.05", "--quiet"]
     assert main([*argv, "--no-maps", "--controllers", "MultiPreview,PinkBarrier,MinkAvoid"]) == 0
-    doc = json.loads((out / "summary.json").read_text())
+    return out
+
+
+def test_compare_cli_runs_ours_and_the_peers(short_comparison):
+    doc = json.loads((short_comparison / "summary.json").read_text())
     assert list(doc["controllers"]) == ["MultiPreview", "PinkBarrier", "MinkAvoid"]
-    assert "PinkBarrier" in capsys.readouterr().out
+    assert all(s["completed"] for s in doc["controllers"].values())
+
+
+def test_peers_figure_and_table(short_comparison, tmp):
+    from multipreview.peers.figure import main as figure_main
+
+    png = tmp / "fig" / "peers.png"
+    assert figure_main([str(png), f"{short_comparison}=pa10-paper"]) == 0
+    assert png.stat().st_size > 10_000
+    table = png.with_suffix(".md").read_text().splitlines()
+    assert len(table) == 2 + 3 and "| pa10-paper | PinkBarrier | True |" in table[3]
 
 
 def test_peer_benchmark_times_the_peers_and_no_preview():

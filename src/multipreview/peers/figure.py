@@ -1,6 +1,7 @@
 """The README's "Against pink and mink" figure: S and the closest link over time.
 
-Reads the runs that ``multipreview compare`` wrote (``DIR/runs/NAME.npz``) for one
+Also writes the table of :func:`peers_table` beside the figure (``OUT.md``). Reads
+the runs that ``multipreview compare`` wrote (``DIR/runs/NAME.npz``) for one
 or more scenarios and draws, per scenario, S(t) and the smallest link-object
 distance d(t) of every controller, with the scene's ``d_s`` and the peers' 2 cm
 margin marked::
@@ -85,6 +86,29 @@ def peers_figure(folders: Sequence[Path], out: Path, scenes: Sequence[str]) -> P
     return out
 
 
+def peers_table(folders: Sequence[Path]) -> str:
+    """The README's table: per scenario and controller, completion, mean S (full), d, errors.
+
+    Columns: completed, end time [s], mean S over the whole path (``mean_S_full``, S = 0
+    after an early end), the smallest link-object distance of the run [m], the largest
+    hand error [mm] and the median step time [ms].
+    """
+    rows = [
+        "| scenario | controller | completed | end [s] | mean S (full) | min distance [m] "
+        "| max hand error [mm] | step median [ms] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for folder in folders:
+        for name, run in _runs(folder).items():
+            s = run.summary()
+            rows.append(
+                f"| {run.scenario} | {name} | {s['completed']} | {s['end_time_s']:.2f} "
+                f"| {s['mean_S_full']:.4f} | {float(run.distances.min()):.4f} "
+                f"| {s['max_hand_error_m'] * 1e3:.4f} | {s['step_time_median_s'] * 1e3:.3f} |"
+            )
+    return "\n".join(rows)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m multipreview.peers.figure OUT.png DIR[=SCENE] ...``."""
     args = list(sys.argv[1:] if argv is None else argv)
@@ -96,7 +120,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         folder, _, scene = arg.partition("=")
         folders.append(Path(folder))
         scenes.append(scene or Path(folder).name)
-    peers_figure(folders, Path(args[0]), scenes)
+    out = peers_figure(folders, Path(args[0]), scenes)
+    table = peers_table(folders)
+    out.with_suffix(".md").write_text(table + "\n")
+    print(table)
     return 0
 
 
