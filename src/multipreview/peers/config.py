@@ -40,8 +40,9 @@ class PinkConfig:
             rows [cost/rad] (pink's examples: 1). Free rotation rows cost nothing.
         posture_cost: posture task cost towards q(0) [cost/rad] (pink's examples: 1e-3).
         barrier_gain: collision barrier gain [1/s]: ``dh/dt >= -gain * h`` (pink's default 1).
-        d_min: barrier margin [m] (pink's default 0.02; ``d_s`` cannot be used: our
-            start configurations lie inside ``d_s``, and the barrier QP is then infeasible).
+        d_min: barrier margin [m] (pink's default 0.02, kept: a margin of ``d_s`` would
+            be a per-scene choice, and a start inside ``d_s`` (the tests' box scene:
+            3.4 cm with ``d_s`` = 0.1 m) would make the barrier push a link out at once).
         safe_displacement_gain: weight of pink's "safe displacement" term (pink's
             default 1; set to 0 here: that term damps every joint velocity by
             ``gain / |J_h|^2``, which pulls the hand off its path by millimetres).
