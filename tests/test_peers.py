@@ -184,3 +184,19 @@ def test_peer_benchmark_times_the_peers_and_no_preview():
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["bench"] == "peers" and result["missing"] == []
     assert set(result["step_median_s"]) == {"NoPreview", *PEER_NAMES}
+
+
+def test_a_missing_peer_is_named_with_the_extra_to_install():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['pink'] = None\n"
+        "from multipreview.compare import check_controllers\n"
+        "try:\n    check_controllers(['PinkBarrier'])\n"
+        "except Exception as exc:\n    print(exc)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    ).stdout
+    assert "'PinkBarrier'" in out and "multipreview[peers]" in out and "MinkAvoid" in out

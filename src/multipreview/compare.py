@@ -14,7 +14,7 @@ import numpy as np
 
 from multipreview.errors import MultipreviewError, choices
 from multipreview.preview import CONTROLLERS
-from multipreview.preview.registry import available_controllers
+from multipreview.preview.registry import available_controllers, missing_hint
 from multipreview.scenario import Scenario
 from multipreview.simulation import Run, SimulationConfig, simulate, summary_table
 
@@ -45,6 +45,7 @@ def check_controllers(names: Sequence[str] | None) -> list[str]:
     if unknown or not chosen:
         raise MultipreviewError(
             f"unknown controller(s) {choices(unknown)}; controllers are: {choices(known)}"
+            + missing_hint(unknown)
         )
     return chosen
 

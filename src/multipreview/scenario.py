@@ -52,7 +52,7 @@ from multipreview.ga import GAConfig
 from multipreview.kinematics import TaskSpace
 from multipreview.path import HandPath, LinePath, PathError, parse_path
 from multipreview.preview import OPTION_TABLES, Controller, ControllerSettings, Gains
-from multipreview.preview.registry import available_controllers
+from multipreview.preview.registry import available_controllers, missing_hint
 from multipreview.robot import Robot, data_dir, load_robot
 from multipreview.scene import Scene, builtin_scenes, load_scene
 from multipreview.simulation.config import SimulationConfig
@@ -181,6 +181,7 @@ class Scenario:
         if name not in controllers:
             raise ScenarioError(
                 f"unknown controller {name!r}; controllers are: {choices(controllers)}"
+                + missing_hint([name])
             )
         settings = self.settings
         if seed is not None:
