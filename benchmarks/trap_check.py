@@ -11,16 +11,23 @@ The basins are told apart by a physical side, the same at every time:
   to the line from the base to the hand: A above it (links 3-4 come down onto the
   hand), B below it (links 3-4 come up onto the hand).
 - ``pa10-trap``: the side of the elbow (the tip of link 3, at E1) with respect to the
-  vertical plane through the shoulder axis and the hand: A on the +x side of that
-  plane, B on the -x side (``pa10-trap`` has its hand path along y, the base beside it).
+  vertical plane through the shoulder and the hand: A on the left (counter-clockwise)
+  side seen from above, looking from the shoulder to the hand, B on the right.
 
 For each time the script prints, per basin, the best S and the number of cells with
-S > 0, on two maps: ``all``, the map of :func:`multipreview.distribution.amsip_map`
-(every inverse-kinematics branch it finds, as ``multipreview map`` draws it) and
-``own``, the maps of the arm's own branch (:func:`multipreview.preview.global_reference.branch_maps`,
-the maps the global reference plans on). Then the global reference's plan
-(:func:`multipreview.preview.global_reference.plan_global`): where it ends, its
-smallest S and the basin of each stage.
+S > 0, on two maps:
+
+- ``own``: the maps of the arm's own inverse-kinematics branch, followed from q(0)
+  in 1 s stages (``branch_maps`` of :mod:`multipreview.preview.global_reference`):
+  the branch the redundancy chart, the GA and every controller stay on, and the
+  maps the global reference plans on. The trap property is stated on these.
+- ``all``: the map of :func:`multipreview.distribution.amsip_map` with random
+  full-IK seeds (every branch it finds, as ``multipreview map`` draws it),
+  including branches the chart cannot reach from q(0) (the planar arm's mirror
+  J4 > 0, the PA10's flipped wrist W1 < 0).
+
+Then the global reference's plan (``plan_global``): where it ends, its smallest S
+and the basin of each 1 s stage.
 
 Usage::
 
@@ -74,6 +81,23 @@ def pa10_side(
     d = hand[None, :2] - tips[:, 0, :2]
     e = tips[:, 2, :2] - tips[:, 0, :2]
     return np.asarray(d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0] > 0.0)
+
+
+def tip_positions(robot: Robot, Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """World positions ``(N, n, 3)`` [m] of every link tip for configurations ``Q: (N, nq)``."""
+    data = robot.model.createData()
+    fids = robot.tip_frame_ids
+    tips = np.empty((Q.shape[0], len(fids), 3))
+    for k, q in enumerate(Q):
+        pin.framesForwardKinematics(robot.model, data, q)
+        tips[k] = [data.oMf[f].translation for f in fids]
+    return tips
+
+
+def in_basin_A(trap: Trap, scen: Scenario, q: NDArray[np.float64], t: float) -> bool:
+    """Whether configuration ``q`` is in basin A with the hand at its time-t target."""
+    side = trap.side(scen.robot, tip_positions(scen.robot, q[None]), scen.path.position(t))
+    return bool(side[0])
 
 
 def robot_base(robot: Robot) -> NDArray[np.float64]:
@@ -135,22 +159,14 @@ class BasinRow:
 def basin_row(robot: Robot, side: SideFunction, m: AMSIPMap, t: float) -> BasinRow:
     """Best S and safe-cell counts of the two basins of map ``m``."""
     ok = np.isfinite(m.S)
-    Q = m.Q[ok]
-    data = robot.model.createData()
-    fids = robot.tip_frame_ids
-    tips = np.empty((Q.shape[0], len(fids), 3))
-    for k, q in enumerate(Q):
-        pin.framesForwardKinematics(robot.model, data, q)
-        tips[k] = [data.oMf[f].translation for f in fids]
-    in_A = side(robot, tips, np.asarray(m.target.position))
+    in_A = side(robot, tip_positions(robot, m.Q[ok]), np.asarray(m.target.position))
     S = m.S[ok]
 
     def best(mask: NDArray[np.bool_]) -> float:
         return float(S[mask].max()) if mask.any() else float("-inf")
 
-    return BasinRow(
-        t, best(in_A), best(~in_A), int(np.sum(S[in_A] > 0)), int(np.sum(S[~in_A] > 0))
-    )
+    safe_A, safe_B = int(np.sum(S[in_A] > 0)), int(np.sum(S[~in_A] > 0))
+    return BasinRow(t, best(in_A), best(~in_A), safe_A, safe_B)
 
 
 @dataclass(frozen=True)
@@ -162,12 +178,18 @@ class TrapReport:
         own_rows: basins on the maps of the arm's own branch.
         plan: the global reference's plan.
         plan_in_A: ``(K,)`` True where a plan stage is in basin A.
+        start_in_A: q(0) is in basin A.
+        start_S: S at q(0).
+        duration: the path's length [s].
     """
 
     all_rows: list[BasinRow]
     own_rows: list[BasinRow]
     plan: GlobalPlan | None
     plan_in_A: NDArray[np.bool_]
+    start_in_A: bool
+    start_S: float
+    duration: float
 
 
 def check(
@@ -211,20 +233,27 @@ def check(
     in_A = np.zeros(0, dtype=bool)
     if plan:
         gp = plan_global(chart, ev, scen.path, scen.initial_configuration)
-        data = scen.robot.model.createData()
-        tips = np.empty((len(gp.times), scen.robot.nq, 3))
-        for k, q in enumerate(gp.Q):
-            pin.framesForwardKinematics(scen.robot.model, data, q)
-            tips[k] = [data.oMf[f].translation for f in scen.robot.tip_frame_ids]
         in_A = np.array(
-            [trap.side(scen.robot, tips[k : k + 1], scen.path.position(float(t)))[0]
-             for k, t in enumerate(gp.times)]
-        )  # fmt: skip
-    return TrapReport(all_rows, own_rows, gp, in_A)
+            [in_basin_A(trap, scen, q, float(t)) for q, t in zip(gp.Q, gp.times, strict=True)]
+        )
+    q0 = scen.initial_configuration
+    return TrapReport(
+        all_rows,
+        own_rows,
+        gp,
+        in_A,
+        in_basin_A(trap, scen, q0, 0.0),
+        float(ev(q0[None])[0]),
+        scen.duration,
+    )
 
 
 def _fmt(v: float) -> str:
-    return "  none" if not np.isfinite(v) else f"{v:7.4f}"
+    return "   none" if not np.isfinite(v) else f"{v:7.4f}"
+
+
+def _cells(r: BasinRow) -> str:
+    return f"{_fmt(r.best_A)} ({r.safe_A:4d})  {_fmt(r.best_B)} ({r.safe_B:4d})"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -242,17 +271,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{name} (grid {args.step:g} deg): best S per basin, cells with S > 0 in ()")
         print("  t [s] |   all: A          B          |   own: A          B")
         for ra, ro in zip(rep.all_rows, rep.own_rows, strict=True):
-            print(
-                f"  {ra.t:5.1f} | {_fmt(ra.best_A)} ({ra.safe_A:4d})  {_fmt(ra.best_B)} ({ra.safe_B:4d})"
-                f" | {_fmt(ro.best_A)} ({ro.safe_A:4d})  {_fmt(ro.best_B)} ({ro.safe_B:4d})"
-            )
+            print(f"  {ra.t:5.1f} | {_cells(ra)} | {_cells(ro)}")
         if rep.plan is not None:
             p = rep.plan
             basins = "".join("A" if a else "B" for a in rep.plan_in_A)
             print(
-                f"  global plan: stages 0..{p.times[-1]:g} s of {load_scenario(trap.path).duration:g} s,"
-                f" min S {p.S.min():.4f}, mean S {p.S.mean():.4f}, basin per second {basins}"
+                f"  global plan: stages 0..{p.times[-1]:g} s of {rep.duration:g} s, "
+                f"min S {p.S.min():.4f}, mean S {p.S.mean():.4f}, basin per second {basins}"
             )
+        print(f"  q(0) in basin {'A' if rep.start_in_A else 'B'}, S(q(0)) = {rep.start_S:.4f}")
         print()
     return 0
 
