@@ -18,13 +18,14 @@ For each time the script prints, per basin, the best S and the number of cells w
 S > 0, on two maps:
 
 - ``own``: the maps of the arm's own inverse-kinematics branch, followed from q(0)
-  in 1 s stages (``branch_maps`` of :mod:`multipreview.preview.global_reference`):
-  the branch the redundancy chart, the GA and every controller stay on, and the
-  maps the global reference plans on. The trap property is stated on these.
+  in 1 s stages (``branch_maps`` of :mod:`multipreview.preview.global_reference`),
+  the maps the global reference plans on. Each cell keeps one solution of the
+  flood, so these maps can miss the sheet the arm is on (they do on pa10-trap).
 - ``all``: the map of :func:`multipreview.distribution.amsip_map` with random
-  full-IK seeds (every branch it finds, as ``multipreview map`` draws it),
-  including branches the chart cannot reach from q(0) (the planar arm's mirror
-  J4 > 0, the PA10's flipped wrist W1 < 0).
+  full-IK seeds (every branch it finds, as ``multipreview map`` draws it), the
+  best S per cell over the branches, including ones the chart cannot reach from
+  q(0) (the planar arm's mirror J4 > 0). A basin is closed only if it is closed
+  here.
 
 Then the global reference's plan (``plan_global``): where it ends, its smallest S
 and the basin of each 1 s stage.

@@ -1,9 +1,9 @@
 """The Fig. 3 trap scenarios: basin A best early, closed later; basin B open to the end.
 
-Measured on coarse maps (3-degree grid) of the arm's own inverse-kinematics branch,
-the branch the redundancy chart and every controller stay on, by
-``benchmarks/trap_check.py`` (which also prints the all-branch maps and the global
-reference's plan).
+Measured on coarse maps (3-degree grid) by ``benchmarks/trap_check.py``: the maps of
+the arm's own inverse-kinematics branch followed from q(0) (``branch_maps``, which the
+global reference plans on) and the all-branch maps of ``amsip_map``. pa10-trap closes
+its basin A on the first only (an expected failure below, explained in its file).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ TC = _trap_check()
 def report(request: pytest.FixtureRequest):
     trap = TC.TRAPS[request.param]
     scen = load_scenario(ROOT / "scenarios" / f"{request.param}.toml")
-    return trap, scen, TC.check(trap, step_deg=3.0, plan=True, scenario=scen, seeds=8)
+    return trap, scen, TC.check(trap, step_deg=3.0, plan=True, scenario=scen, seeds=24)
 
 
 def test_trap_scenarios_ship_beside_the_originals():
@@ -65,14 +65,33 @@ def test_basin_A_is_best_early(report):
             assert row.best_A > row.best_B > 0.0, f"{trap.name} t = {row.t}: {row}"
 
 
-def test_basin_A_closes_and_B_stays_open(report):
+def test_basin_B_stays_open(report):
+    trap, _, rep = report
+    for row in rep.own_rows + rep.all_rows:
+        assert row.safe_B > 0, f"{trap.name} t = {row.t}: basin B has no safe cell: {row}"
+
+
+def test_basin_A_closes_on_the_own_branch_maps(report):
     trap, _, rep = report
     for row in rep.own_rows:
-        assert row.safe_B > 0, f"{trap.name} t = {row.t}: basin B has no safe cell: {row}"
         if row.t >= trap.closed:
             assert row.safe_A == 0, f"{trap.name} t = {row.t}: basin A still open: {row}"
         else:
             assert row.safe_A > 0, f"{trap.name} t = {row.t}: basin A closed early: {row}"
+
+
+def test_basin_A_closes_on_every_branch(report):
+    """Closed means closed on the all-branch map too, not only on the flood from q(0)."""
+    trap, _, rep = report
+    still_open = [row for row in rep.all_rows if row.t >= trap.closed and row.safe_A > 0]
+    if trap.name == "pa10-trap":  # a known gap, kept visible
+        if still_open:
+            pytest.xfail(
+                "pa10-trap: the all-branch map (and a SinglePreview run) keep left-elbow "
+                f"configurations safe to the end ({still_open[-1]}); see scenarios/pa10-trap.toml"
+            )
+        pytest.fail("pa10-trap now closes A on every branch: drop the xfail, update the file")
+    assert not still_open, f"{trap.name}: basin A still open: {still_open}"
 
 
 def test_global_reference_completes_through_B(report):
@@ -85,14 +104,3 @@ def test_global_reference_completes_through_B(report):
     switch = int(np.argmin(rep.plan_in_A))  # first stage in B
     assert not np.any(rep.plan_in_A[switch:]), "the plan returns to A"
     assert plan.times[switch] <= trap.closed
-
-
-def test_planar_trap_closes_on_every_branch(report):
-    """The planar arm's A is closed on every branch the all-branch map finds too."""
-    trap, _, rep = report
-    if trap.name != "planar4-trap":
-        pytest.skip("the PA10's flipped-wrist branch keeps left-elbow cells (see its scene file)")
-    for row in rep.all_rows:
-        assert row.safe_B > 0
-        if row.t >= trap.closed:
-            assert row.safe_A == 0, row
