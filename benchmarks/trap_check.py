@@ -47,7 +47,6 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from multipreview.distribution import AMSIPMap, amsip_map
-from multipreview.evaluator import make_evaluator
 from multipreview.preview.global_reference import GlobalPlan, branch_maps, plan_global
 from multipreview.robot import Robot
 from multipreview.scenario import Scenario, load_scenario
@@ -211,15 +210,15 @@ def check(
             more find the branches more reliably).
     """
     scen = scenario or load_scenario(trap.path)
-    chart = scen.chart()
-    ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
+    field = scen.field()
+    ev = field.evaluator
     times = np.array(trap.times, dtype=float)
     step = np.radians(step_deg)
     all_rows = [
         basin_row(
             scen.robot,
             trap.side,
-            amsip_map(chart, ev, scen.path.target(t), step=step, seeds=seeds),
+            amsip_map(field, scen.path.target(t), step=step, seeds=seeds),
             t,
         )
         for t in times
@@ -227,13 +226,13 @@ def check(
     # the arm's own branch is followed in 1 s stages (as the global reference does), so
     # that each map is flooded from a configuration of the one before
     stages = np.arange(0.0, scen.duration + 1e-9, 1.0)
-    own = branch_maps(chart, ev, scen.path, stages, scen.initial_configuration, step)
+    own = branch_maps(field, scen.path, stages, scen.initial_configuration, step)
     pick = [int(np.argmin(np.abs(stages - t))) for t in times]
     own_rows = [basin_row(scen.robot, trap.side, own[k], float(stages[k])) for k in pick]
     gp = None
     in_A = np.zeros(0, dtype=bool)
     if plan:
-        gp = plan_global(chart, ev, scen.path, scen.initial_configuration)
+        gp = plan_global(field, scen.path, scen.initial_configuration)
         in_A = np.array(
             [in_basin_A(trap, scen, q, float(t)) for q, t in zip(gp.Q, gp.times, strict=True)]
         )

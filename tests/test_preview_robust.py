@@ -79,7 +79,8 @@ def test_candidates_are_distinct_shapes_with_the_arm_s_basin_first(paper):
     q = np.asarray(state.conf.q)
     red = ctrl.field.redundant_index
     for stage in stages:
-        assert stage.own and stage.candidates[0].S > 0
+        assert stage.kinds[0] == "own" and stage.candidates[0].S > 0
+        assert all(c.S > 0 for c in stage.candidates)
         tips = [Configuration(scen.robot, c.q).tip_positions() for c in stage.candidates]
         for i in range(len(tips)):
             for j in range(i):

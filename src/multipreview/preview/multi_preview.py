@@ -117,13 +117,15 @@ class Stage(NamedTuple):
 
     Attributes:
         t: the future time [s].
-        candidates: the arm's own basin first (when it has S > 0), then GA peaks.
-        own: whether ``candidates[0]`` is the arm's own basin.
+        candidates: the arm's own basin (``"own"``), the arm's redundant joints held
+            (``"hold"``), then the GA's peaks (``"peak"``); those with S > 0, one
+            per arm shape.
+        kinds: ``"own"``, ``"hold"`` or ``"peak"`` for each candidate.
     """
 
     t: float
     candidates: list[Peak]
-    own: bool
+    kinds: list[str]
 
 
 def unique_shapes(confs: list[Configuration], tolerance: float) -> list[int]:
@@ -222,22 +224,27 @@ class MultiPreview(Controller):
         return local
 
     def stages(self, state: ControlState) -> list[Stage]:
-        """Step the GAs and gather each future time's candidates (own basin first)."""
+        """Step the GAs and gather each future time's candidates (module docstring, 2)."""
         q = np.asarray(state.conf.q)
         fresh = self._steps % self.config.reevaluate_every == 0
         self._steps += 1
         prev = Peak(q[self.field.redundant_index].copy(), q.copy(), -np.inf)  # the arm itself
+        hold = prev
         out = []
         for i, tf in enumerate(self.future_times(state.t)):
-            res = self.gas[i].step(self.path.target(float(tf)), self.config.generations, fresh)
+            target = self.path.target(float(tf))
+            res = self.gas[i].step(target, self.config.generations, fresh)
             local = self._own_basin(i, prev, float(tf))
             if np.isfinite(local.S):
                 prev = local
-            own = [local] if local.S > 0 else []
-            cands = own + [p for p in res.peaks if p.S > 0]
-            confs = [Configuration(self.robot, c.q) for c in cands]
+            held = self._field.solve_from(hold.z, target, hold.q)
+            if np.isfinite(held.S[0]):
+                hold = Peak(hold.z, held.Q[0], float(held.S[0]))
+            pool = [(local, "own"), (hold, "hold")] + [(p, "peak") for p in res.peaks]
+            pool = [(c, k) for c, k in pool if c.S > 0]
+            confs = [Configuration(self.robot, c.q) for c, _ in pool]
             keep = unique_shapes(confs, self.config.shape_tolerance)[: self.config.candidates]
-            out.append(Stage(float(tf), [cands[j] for j in keep], bool(own)))
+            out.append(Stage(float(tf), [pool[j][0] for j in keep], [pool[j][1] for j in keep]))
         return out
 
     def _move_safe(self, state: ControlState, stages: list[Stage], k: int, a: int, b: int) -> bool:

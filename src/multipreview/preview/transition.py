@@ -160,20 +160,33 @@ class TransitionCheck:
         t_a: float,
         t_b: float,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Configurations and min link distances at fractions ``f`` (-inf: infeasible)."""
+        """Configurations and min link distances at fractions ``f`` (-inf: infeasible).
+
+        Each point is warm-started from the straight-line interpolation; a point whose
+        chart fails from there is retried from the nearer end of the move (the
+        interpolation of two far-apart wrist angles can lie off both branches).
+        """
         red = self.field.redundant_index
         Q0 = q_a + f[:, None] * (q_b - q_a)
         tt = self.times(f, q_a, q_b, t_a, t_b)
         R = np.stack([self.path.rotation_at(float(t)) for t in tt])
         targets = TargetBatch(np.atleast_2d(self.path.position(tt)), R)
         sol = self.field.configurations(Q0[:, red], targets, Q0)
+        Q, ok = sol.Q, sol.converged
+        if not ok.all():
+            bad = np.flatnonzero(~ok)
+            ends = np.where(f[bad, None] <= 0.5, q_a, q_b)
+            retry = self.field.configurations(
+                Q0[bad][:, red], TargetBatch(targets.positions[bad], R[bad]), ends
+            )
+            Q[bad], ok[bad] = retry.Q, retry.converged
+            self.rows += bad.size
         d = np.full(f.size, -np.inf)
-        ok = sol.converged
         if ok.any():
-            ev = self.field.evaluator.evaluate(sol.Q[ok])
+            ev = self.field.evaluator.evaluate(Q[ok])
             d[ok] = np.where(ev.feasible, ev.distances.min(axis=1), -np.inf)
         self.rows += f.size
-        return sol.Q, d
+        return Q, d
 
     def check(
         self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float
