@@ -183,3 +183,34 @@ def test_global_reference_calls_a_blocked_scene_infeasible(tmp_path):
         planar.field(), planar.path, planar.initial_configuration, 1.0, np.radians(4.0)
     )
     assert full.complete and np.all(full.S > 0)
+
+
+def test_every_move_of_the_chosen_sequence_is_certified(paper):
+    _, ctrl, state, stages = paper
+    choice = ctrl.select(state, stages)
+    assert choice.found
+    q = np.asarray(state.conf.q)
+    seq = choice.indices
+    first = stages[0].candidates[seq[0]]
+    assert ctrl.transitions.safe(q, state.t, first.q, stages[0].t) or seq[0] in ctrl._via
+    for k in range(1, len(seq)):
+        a, b = stages[k - 1].candidates[seq[k - 1]], stages[k].candidates[seq[k]]
+        assert ctrl.transitions.safe(a.q, stages[k - 1].t, b.q, stages[k].t)
+    # the selection's predicate is the certified check: it refuses what the check refuses
+    strict = MultiPreview(ctrl.path, ctrl.field, config=PreviewConfig(waypoints=0))
+    verdicts = [
+        strict._move_safe(state, stages, 0, -1, j) for j in range(len(stages[0].candidates))
+    ]
+    checks = [ctrl.transitions.safe(q, state.t, c.q, stages[0].t) for c in stages[0].candidates]
+    assert verdicts == checks and not all(verdicts)
+
+
+def test_the_null_space_term_pulls_the_redundant_joints_to_a_safe_reference():
+    scen = load_scenario("planar4")
+    z0 = scen.initial_configuration[:2]
+    z_ref = z0 + np.radians([4.0, -4.0])
+    ctrl = FixedReference(scen.path, scen.field(), Gains(), z_ref)
+    run = simulate(scen, ctrl, SimulationConfig(duration=2.0))
+    gap = np.abs(run.q[:, :2] - z_ref).max(axis=1)
+    assert gap[-1] < 0.6 * gap[0] and gap.min() < 0.1 * gap[0]
+    assert np.all(np.diff(gap[:50]) < 0)  # closing in from the start
