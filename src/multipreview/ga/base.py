@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from multipreview.chart import HandTarget
 from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
+from multipreview.ga import fused
 from multipreview.ga.operators import (
     BlendCrossover,
     Crossover,
@@ -47,6 +48,13 @@ class GAConfig:
             crossed: the child is a mutated copy of the first (mating restriction,
             so that children do not land in the gaps between peaks).
         seed: random seed; the same seed gives the same run.
+        fused: run a generation and the climbs in compiled kernels when the GA uses
+            the default operators on a fast evaluator (bit for bit the Python path;
+            see :mod:`multipreview.ga.fused`); False forces the Python path.
+        child_iterations: Newton cap for the chart solves of a generation's children
+            and immigrants (None: ``ik_iterations``). A lower cap makes hopeless
+            rows cheaper but can turn a slow convergence into an infeasible child,
+            so it changes runs: off by default.
     """
 
     population: int = 64
@@ -55,6 +63,8 @@ class GAConfig:
     ik_iterations: int = 15
     mating_radius: float = 0.4
     seed: int = 0
+    fused: bool = True
+    child_iterations: int | None = None
 
     def __post_init__(self) -> None:
         if self.population < 4:
@@ -63,6 +73,10 @@ class GAConfig:
             raise MultipreviewError(
                 f"need ik_iterations >= 1 and mating_radius > 0, got "
                 f"{self.ik_iterations}, {self.mating_radius}"
+            )
+        if self.child_iterations is not None and self.child_iterations < 1:
+            raise MultipreviewError(
+                f"need child_iterations >= 1 (or None), got {self.child_iterations}"
             )
         if self.niche_radius <= 0 or not 0 <= self.immigrants < 1:
             raise MultipreviewError(
@@ -147,6 +161,9 @@ class GeneticAlgorithm:
         """
         self.config = config or GAConfig()
         self.field = field.with_iterations(self.config.ik_iterations)
+        cap = self.config.child_iterations
+        #: the field of a generation's new rows (the children's Newton cap)
+        self.child_field = self.field if cap is None else field.with_iterations(cap)
         self.chart = field.chart
         self.selection = selection or TournamentSelection(2)
         self.crossover = crossover or BlendCrossover()
@@ -159,15 +176,30 @@ class GeneticAlgorithm:
         self._winners: tuple[Population, NDArray[np.bool_]] | None = None
         self.evaluations = 0
         self.generations = 0
+        self._fused: bool | None = None
+
+    @property
+    def fused(self) -> bool:
+        """Whether generations and climbs run compiled (:func:`multipreview.ga.fused.eligible`)."""
+        if self._fused is None:
+            self._fused = fused.eligible(self)
+        return self._fused
 
     # -- fitness -------------------------------------------------------------------
 
     def fitness(
-        self, Z: NDArray[np.float64], Q0: NDArray[np.float64], target: HandTarget
+        self,
+        Z: NDArray[np.float64],
+        Q0: NDArray[np.float64],
+        target: HandTarget,
+        field: ChartField | None = None,
     ) -> Population:
-        """Chart solve from the warm starts ``Q0`` and S, for genes ``Z: (N, k)``."""
+        """Chart solve from the warm starts ``Q0`` and S, for genes ``Z: (N, k)``.
+
+        ``field`` defaults to :attr:`field` (the GA's Newton cap).
+        """
         Zc = np.ascontiguousarray(Z, dtype=float)
-        res = self.field.solve(Zc, target, Q0)
+        res = (field or self.field).solve(Zc, target, Q0)
         self.evaluations += Zc.shape[0]
         return Population(Zc, res.Q, res.S, res.status)
 
@@ -198,6 +230,7 @@ class GeneticAlgorithm:
         self.population = self.fitness(*self._random_genes(self.config.population), target)
 
     def _generation(self, target: HandTarget) -> None:
+        """One generation: children and immigrants solved and evaluated, then survivors."""
         P = self.population
         assert P is not None
         cfg = self.config
@@ -205,9 +238,28 @@ class GeneticAlgorithm:
         n_child = cfg.population - n_imm
         winners = self._winner_mask()
         shared = np.where(winners, P.S, np.where(np.isfinite(P.S), P.S - 1e6, -np.inf))
+        if self.fused:
+            children = Population(*fused.offspring(self, target, shared, n_child, n_imm))
+        else:
+            children = self._offspring(target, shared, n_child, n_imm)
+        pool = Population(
+            np.concatenate([P.Z, children.Z]),
+            np.concatenate([P.Q, children.Q]),
+            np.concatenate([P.S, children.S]),
+            np.concatenate([P.status, children.status]),
+        )
+        self.population = self._survivors(pool)
+        self.generations += 1
+
+    def _offspring(
+        self, target: HandTarget, shared: NDArray[np.float64], n_child: int, n_imm: int
+    ) -> Population:
+        """Children (selection, crossover, mutation) and immigrants, solved: the Python path."""
+        P = self.population
+        assert P is not None
         a = self.selection.select(shared, n_child, self.rng)
         b = self.selection.select(shared, n_child, self.rng)
-        far = np.max(np.abs(P.Z[a] - P.Z[b]), axis=1) > cfg.mating_radius
+        far = np.max(np.abs(P.Z[a] - P.Z[b]), axis=1) > self.config.mating_radius
         b[far] = a[far]  # mating restriction: no child between distant niches
         Zc = self.mutation.mutate(
             self.crossover.cross(P.Z[a], P.Z[b], self.rng), self.lower, self.upper, self.rng
@@ -217,15 +269,9 @@ class GeneticAlgorithm:
         if n_imm:
             Zi, Qi = self._random_genes(n_imm)
             Zc, warm = np.concatenate([Zc, Zi]), np.concatenate([warm, Qi])
-        children = self.fitness(Zc, warm, target)
-        pool = Population(
-            np.concatenate([P.Z, children.Z]),
-            np.concatenate([P.Q, children.Q]),
-            np.concatenate([P.S, children.S]),
-            np.concatenate([P.status, children.status]),
-        )
-        self.population = self._survivors(pool)
-        self.generations += 1
+        if self.child_field is self.field:  # a subclass's fitness may take three arguments
+            return self.fitness(Zc, warm, target)
+        return self.fitness(Zc, warm, target, self.child_field)
 
     def _survivors(self, pool: Population) -> Population:
         """Niche winners first (best first), then the rest by fitness, P in all."""
@@ -304,6 +350,8 @@ class GeneticAlgorithm:
         The clearing winners, less those on a better peak's hill: by the hill-valley
         test (Ursem 1999), a winner is dropped when S at 3 points on the segment to a
         better accepted peak nearby (within 3 niche radii) never falls below its own.
+        The tests of every candidate pair are evaluated in one field call, then the
+        candidates are taken best first against the peaks accepted so far.
 
         Args:
             max_peaks: at most this many.
@@ -324,17 +372,41 @@ class GeneticAlgorithm:
         if polish:
             cands = [self._climb(p, self._target) for p in cands]
         cands.sort(key=lambda p: -p.S)
-        accepted: list[Peak] = []
-        for c in cands:
+        hill = self._hill_tests(cands) if merge else {}
+        accepted: list[int] = []
+        for j, c in enumerate(cands):
             if len(accepted) >= max_peaks:
                 break
-            near = [a for a in accepted if np.max(np.abs(a.z - c.z)) < 3 * r]
-            if any(
-                np.max(np.abs(a.z - c.z)) < 1e-2 or (merge and self._same_hill(a, c)) for a in near
-            ):
+            near = [i for i in accepted if np.max(np.abs(cands[i].z - c.z)) < 3 * r]
+            if any(np.max(np.abs(cands[i].z - c.z)) < 1e-2 or hill.get((i, j)) for i in near):
                 continue
-            accepted.append(c)
-        return accepted
+            accepted.append(j)
+        return [cands[i] for i in accepted]
+
+    def _hill_tests(self, cands: list[Peak]) -> dict[tuple[int, int], bool]:
+        """Hill-valley tests of every pair ``(i, j)``, i before j, that the peaks may need.
+
+        ``(i, j)`` is True when S at 3 points of the segment from ``cands[j]`` to the
+        better ``cands[i]`` (warm-started from ``cands[j].q``) never falls below
+        ``cands[j].S``: they are on one hill. Only pairs within 3 niche radii and
+        1e-2 rad or more apart are tested, all in one field call.
+        """
+        r = self.config.niche_radius
+        pairs = [
+            (i, j)
+            for j in range(len(cands))
+            for i in range(j)
+            if 1e-2 <= np.max(np.abs(cands[i].z - cands[j].z)) < 3 * r
+        ]
+        if not pairs:
+            return {}
+        assert self._target is not None
+        frac = np.array([0.25, 0.5, 0.75])[:, None]
+        Z = np.concatenate([cands[j].z + frac * (cands[i].z - cands[j].z) for i, j in pairs])
+        Q0 = np.repeat(np.array([cands[j].q for _, j in pairs]), 3, axis=0)
+        S = self.fitness(Z, np.ascontiguousarray(Q0), self._target).S.reshape(-1, 3)
+        # an infeasible gap (-inf) is a valley
+        return {p: bool(np.all(S[n] >= cands[p[1]].S)) for n, p in enumerate(pairs)}
 
     def _same_hill(self, better: Peak, worse: Peak) -> bool:
         """Hill-valley test between two peaks at the current target."""
@@ -369,6 +441,10 @@ class GeneticAlgorithm:
         on its inverse-kinematics branch.
         """
         h = self.config.niche_radius / 4 if h is None else h
+        if self.fused:
+            done = fused.climb(self, p, target, h)
+            if done is not None:
+                return done
         k = p.z.size
         dirs = np.vstack([np.eye(k), -np.eye(k)])
         while h >= 1e-3:

@@ -1,0 +1,140 @@
+"""The GA's compiled paths: a whole generation and the pattern-search climb in kernels.
+
+Used by :class:`~multipreview.ga.base.GeneticAlgorithm` when it runs the default
+operators and fitness on a :class:`~multipreview.evaluator.fast.FastEvaluator` whose
+scene needs no Coal pairs (and fewer than 8 intermediate links: the kernels sum the
+volumes in numpy's order only for those). The random numbers are drawn here with
+the GA's numpy Generator in the Python operators' order, so results are bit for bit
+those of the Python path (``tests/test_fused.py``).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multipreview.chart import HandTarget
+from multipreview.evaluator.fast import FastEvaluator
+from multipreview.ga.operators import BlendCrossover, GaussianMutation, TournamentSelection
+from multipreview.kernels import field as kf
+from multipreview.kernels import ga as kg
+
+if TYPE_CHECKING:
+    from multipreview.ga.base import GeneticAlgorithm, Peak
+
+
+def eligible(ga: GeneticAlgorithm) -> bool:
+    """Whether ``ga`` can run the compiled paths (see the module docstring)."""
+    from multipreview.ga.base import GeneticAlgorithm
+
+    ev = ga.field.evaluator
+    cls = type(ga)
+    return bool(
+        ga.config.fused
+        and cls.fitness is GeneticAlgorithm.fitness
+        and cls._random_genes is GeneticAlgorithm._random_genes
+        and type(ga.selection) is TournamentSelection
+        and type(ga.crossover) is BlendCrossover
+        and type(ga.mutation) is GaussianMutation
+        and isinstance(ev, FastEvaluator)
+        and not ev.coal_pairs
+        and ev.n_links < 8
+    )
+
+
+def operators(ga: GeneticAlgorithm) -> kg.Operators:
+    """The default operators' parameters for the kernels."""
+    assert isinstance(ga.crossover, BlendCrossover) and isinstance(ga.mutation, GaussianMutation)
+    return kg.Operators(
+        float(ga.crossover.alpha),
+        float(ga.crossover.rate),
+        float(ga.mutation.rate),
+        float(ga.config.mating_radius),
+        np.ascontiguousarray(ga.lower),
+        np.ascontiguousarray(ga.upper),
+    )
+
+
+def draws(ga: GeneticAlgorithm, size: int, n_child: int, n_imm: int) -> kg.Draws:
+    """One generation's random numbers, in the order the Python operators draw them.
+
+    Selection (twice), ``BlendCrossover.cross`` (``uniform(lo, hi)`` is
+    ``lo + (hi - lo) random()``: the uniforms are drawn here, the bounds applied in
+    the kernel), ``GaussianMutation.mutate``, then ``GeneticAlgorithm._random_genes``.
+    """
+    rng, P, k = ga.rng, ga.config.population, ga.lower.size
+    assert isinstance(ga.mutation, GaussianMutation)
+    ia = rng.integers(0, P, size=(n_child, size))
+    ib = rng.integers(0, P, size=(n_child, size))
+    blend = rng.random((n_child, k))
+    keep = rng.random(n_child)
+    hit = rng.random((n_child, k))
+    noise = rng.normal(0.0, ga.mutation.scale, (n_child, k))
+    if n_imm:
+        Zi = rng.uniform(ga.lower, ga.upper, size=(n_imm, k))
+        anywhere = rng.random(n_imm) < 0.5
+        Qr = ga.chart.robot.random_configurations(int(anywhere.sum()), rng)
+    else:
+        Zi, anywhere, Qr = np.empty((0, k)), np.zeros(0, np.bool_), np.empty((0, ga.lower.size))
+    return kg.Draws(ia, ib, blend, keep, hit, noise, Zi, anywhere, np.ascontiguousarray(Qr))
+
+
+def _field_args(ga: GeneticAlgorithm, target: HandTarget, N: int, cap: int) -> tuple[Any, ...]:
+    """``(chart problem, positions, rotations, Newton cap, AMSIP problem, d_s)`` for N rows."""
+    fast, ev = ga.field.fast, ga.field.evaluator
+    assert isinstance(ev, FastEvaluator)
+    P, R = fast._targets(target, N)
+    return (fast.problem, P, R, cap, ev.problem, ev.scene.safety_distance)
+
+
+def offspring(
+    ga: GeneticAlgorithm, target: HandTarget, shared: NDArray[np.float64], n_child: int, n_imm: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int8]]:
+    """Children and immigrants with their chart solves and S, in one kernel call.
+
+    Rows the evaluator kernel flags are recomputed by the evaluator (which hands
+    them to the reference backend). Returns ``(Z, Q, S, status)``.
+    """
+    Pop = ga.population
+    assert Pop is not None and isinstance(ga.selection, TournamentSelection)
+    dr = draws(ga, ga.selection.size, n_child, n_imm)
+    N, k, n = n_child + n_imm, ga.lower.size, ga.chart.robot.nq
+    Z, Q, S = np.empty((N, k)), np.empty((N, n)), np.empty(N)
+    status = np.empty(N, dtype=np.int8)
+    residual, its, flags = np.empty(N), np.empty(N, dtype=np.int64), np.empty(N, dtype=np.bool_)
+    fld = _field_args(ga, target, N, ga.child_field.fast.max_iterations)
+    kg.offspring_rows(
+        Pop.Z, Pop.Q, Pop.S, shared, dr, operators(ga), ga.chart.home, fld,
+        Z, Q, S, status, residual, its, flags,
+    )  # fmt: skip
+    if flags.any():
+        S[flags] = ga.child_field.evaluator(Q[flags])
+    ga.field.evaluations += N
+    ga.evaluations += N
+    return Z, Q, S, status
+
+
+def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak | None:
+    """The pattern search of ``GeneticAlgorithm._climb`` in one kernel call.
+
+    Returns None, having counted nothing, when a trial needs the reference backend:
+    the caller then runs the Python climb.
+    """
+    from multipreview.ga.base import Peak
+
+    k = p.z.size
+    dirs = np.vstack([np.eye(k), -np.eye(k)])
+    z, q = np.array(p.z, dtype=float), np.array(p.q, dtype=float)
+    cp, P, R, cap, ap, safety = _field_args(ga, target, 1, ga.field.fast.max_iterations)
+    D = dirs.shape[0]
+    S, rows, done = kf.climb(
+        z, q, float(p.S), float(h), dirs, ga.lower, ga.upper, (cp, P[0], R[0], cap, ap, safety),
+        np.empty((D, k)), np.empty((D, q.size)), np.empty(D),
+    )  # fmt: skip
+    if not done:
+        return None
+    ga.field.evaluations += rows
+    ga.evaluations += rows
+    return Peak(z, q, float(S))

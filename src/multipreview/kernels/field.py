@@ -1,0 +1,122 @@
+"""The chart field fused: chart solve, then AMSIP and S, per row, in one kernel pass.
+
+The same maths as :meth:`multipreview.field.ChartField.solve` with a
+:class:`~multipreview.evaluator.fast.FastEvaluator` (formulation Sec. 3-4):
+``S = AMSI (x (2 - x))`` with ``x = min(d_min, d_s) / d_s``, ``AMSI`` the sum of the
+link volumes (summed in numpy's order for fewer than 8 links), ``S = -inf`` where
+the chart did not converge or q is outside the limits. A row the evaluator kernel
+flags (see :mod:`~multipreview.kernels.amsip`) is reported so that the caller
+recomputes it with the reference backend; and the pattern search of
+:func:`climb` stops at one, for the caller to redo the climb in Python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from multipreview.kernels import CONVERGED
+from multipreview.kernels.amsip import amsip_scratch, evaluate_row
+from multipreview.kernels.chart import chart_newton, chart_scratch
+
+
+@njit(cache=True, error_model="numpy")
+def evaluation_value(q, vols, dists, safety, lower, upper):
+    """S of one evaluated row (as ``Evaluator._values``): AMSI times the potential factor.
+
+    ``vols, dists (L,)`` from :func:`~multipreview.kernels.amsip.evaluate_row`,
+    ``safety`` the safety distance d_s [m]; -inf outside the joint limits.
+    """
+    amsi = 0.0
+    d_min = np.inf
+    for i in range(vols.shape[0]):
+        amsi += vols[i]
+        d_min = min(d_min, dists[i])
+    x = min(d_min, safety) / safety
+    S = amsi * (x * (2.0 - x))
+    for j in range(q.shape[0]):
+        if not (lower[j] <= q[j] and upper[j] >= q[j]):
+            return -np.inf
+    return S
+
+
+@njit(cache=True, error_model="numpy")
+def solve_row(q, z, cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, dists):
+    """Chart solve of one row in place on q, then S where it converged.
+
+    Returns ``(S, status, residual, iterations, flag)``; flag: the evaluator kernel
+    wants the reference backend for this row (S is then the kernel's, to be redone).
+    """
+    st, res, it = chart_newton(q, z, cp, p_d, R_d, max_iter, csc)
+    if st != CONVERGED:
+        return -np.inf, st, res, it, False
+    flag = evaluate_row(q, ap, asc, ranks, vols, dists)
+    return evaluation_value(q, vols, dists, safety, cp.lower, cp.upper), st, res, it, flag
+
+
+@njit(cache=True, error_model="numpy")
+def field_rows(Q, Z, cp, P, R, max_iter, ap, safety, S, status, residual, iterations, flags):
+    """:func:`solve_row` for every row (in place on Q, the warm starts), on this thread."""
+    n, m = Q.shape[1], cp.rows.shape[0]
+    csc = chart_scratch(n, m)
+    asc = amsip_scratch(n, ap.rows.shape[0])
+    L = n - 1
+    ranks = np.empty(L, dtype=np.int64)
+    vols = np.empty(L)
+    dists = np.empty(L)
+    for k in range(Q.shape[0]):
+        s, st, res, it, fl = solve_row(
+            Q[k], Z[k], cp, P[k], R[k], max_iter, ap, safety, csc, asc, ranks, vols, dists
+        )
+        S[k], status[k], residual[k], iterations[k], flags[k] = s, st, res, it, fl
+
+
+@njit(cache=True, error_model="numpy")
+def _best(St):
+    """Index of the first largest value (``np.argmax`` order)."""
+    i = 0
+    for d in range(1, St.shape[0]):
+        if St[d] > St[i]:
+            i = d
+    return i
+
+
+@njit(cache=True, error_model="numpy")
+def climb(z, q, S, h, dirs, lower, upper, fld, Zt, Qt, St):
+    """Pattern search in place on the peak ``z (k,), q (n,)`` with value S (``GA._climb``).
+
+    Steps of h [rad] along the rows of ``dirs (D, k)``, each trial clipped to the gene
+    bounds and warm-started from q; the best trial is taken when it beats S, else h
+    is halved, until h < 1e-3. ``fld = (chart problem, p_d, R_d, Newton cap, AMSIP
+    problem, d_s)``; ``Zt, Qt, St`` are ``(D, .)`` scratch. Returns ``(S, rows,
+    done)``; done is False when a trial needed the reference backend (the caller
+    then redoes the climb).
+    """
+    cp, p_d, R_d, max_iter, ap, safety = fld
+    n = q.shape[0]
+    csc = chart_scratch(n, cp.rows.shape[0])
+    asc = amsip_scratch(n, ap.rows.shape[0])
+    ranks = np.empty(n - 1, dtype=np.int64)
+    vols = np.empty(n - 1)
+    dists = np.empty(n - 1)
+    rows = 0
+    while h >= 1e-3:
+        for d in range(dirs.shape[0]):
+            for g in range(z.shape[0]):
+                Zt[d, g] = min(max(z[g] + h * dirs[d, g], lower[g]), upper[g])
+            Qt[d, :] = q
+            s, _, _, _, fl = solve_row(
+                Qt[d], Zt[d], cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, dists
+            )
+            if fl:
+                return S, rows, False
+            St[d] = s
+        rows += dirs.shape[0]
+        i = _best(St)
+        if St[i] > S:
+            z[:] = Zt[i]
+            q[:] = Qt[i]
+            S = St[i]
+        else:
+            h /= 2
+    return S, rows, True

@@ -1,0 +1,122 @@
+"""The GA's compiled paths repeat the Python paths they replace, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from multipreview.evaluator import make_evaluator
+from multipreview.field import ChartField
+from multipreview.ga import GAConfig, GeneticAlgorithm, Peak
+from multipreview.scenario import load_scenario
+
+
+@pytest.fixture(scope="module", params=["pa10-paper", "planar4"])
+def setup(request):
+    scen = load_scenario(request.param)
+    chart = scen.chart()
+    ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
+    return scen, ChartField(chart, ev)
+
+
+def _pair(field, **cfg):
+    fast = GeneticAlgorithm(field, GAConfig(fused=True, **cfg))
+    slow = GeneticAlgorithm(field, GAConfig(fused=False, **cfg))
+    assert fast.fused and not slow.fused
+    return fast, slow
+
+
+def _same_population(a, b):
+    for x, y in zip(a.population, b.population, strict=True):
+        assert np.array_equal(x, y, equal_nan=True)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_fused_generations_equal_python(setup, seed):
+    scen, field = setup
+    fast, slow = _pair(field, seed=seed)
+    for t in np.linspace(0.0, 1.0, 6):
+        target = scen.path.target(float(t))
+        for ga in (fast, slow):
+            ga.step(target, generations=3)
+        _same_population(fast, slow)
+        assert fast.evaluations == slow.evaluations
+        assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
+
+
+def test_fused_generation_with_a_child_cap_equals_python(setup):
+    scen, field = setup
+    fast, slow = _pair(field, seed=5, child_iterations=4)
+    target = scen.path.target(0.0)
+    for ga in (fast, slow):
+        ga.step(target, generations=8)
+    _same_population(fast, slow)
+
+
+def test_fused_climb_equals_python(setup):
+    scen, field = setup
+    fast, slow = _pair(field, seed=1)
+    target = scen.path.target(0.0)
+    fast.step(target, generations=5)
+    P = fast.population
+    for i in np.flatnonzero(np.isfinite(P.S))[:6]:
+        p = Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i]))
+        for h in (None, 0.02):
+            a, b = fast.climb(p, target, h=h), slow.climb(p, target, h=h)
+            assert np.array_equal(a.z, b.z) and np.array_equal(a.q, b.q) and a.S == b.S
+
+
+def sequential_peaks(ga, max_peaks=8):
+    """The peaks as the loop before batching found them: one hill test at a time."""
+    P, r = ga.population, ga.config.niche_radius
+    cands = [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in np.flatnonzero(
+        ga._winner_mask())]  # fmt: skip
+    cands.sort(key=lambda p: -p.S)
+    accepted = []
+    for c in cands:
+        if len(accepted) >= max_peaks:
+            break
+        near = [a for a in accepted if np.max(np.abs(a.z - c.z)) < 3 * r]
+        if any(np.max(np.abs(a.z - c.z)) < 1e-2 or ga._same_hill(a, c) for a in near):
+            continue
+        accepted.append(c)
+    return accepted
+
+
+@pytest.mark.parametrize("fused", [True, False])
+def test_batched_hill_tests_give_the_sequential_peaks(setup, fused):
+    scen, field = setup
+    ga = GeneticAlgorithm(field, GAConfig(seed=2, fused=fused))
+    for t in (0.0, 0.3, 0.6):
+        ga.step(scen.path.target(t), generations=4)
+        for max_peaks in (8, 2):
+            got, want = ga.peaks(max_peaks), sequential_peaks(ga, max_peaks)
+            assert len(got) == len(want)
+            for a, b in zip(got, want, strict=True):
+                assert np.array_equal(a.z, b.z) and np.array_equal(a.q, b.q) and a.S == b.S
+
+
+def test_solve_with_polish_equals_python(setup):
+    scen, field = setup
+    fast, slow = _pair(field, seed=4)
+    a = fast.solve(scen.path.target(0.0), max_generations=15)
+    b = slow.solve(scen.path.target(0.0), max_generations=15)
+    assert len(a.peaks) == len(b.peaks) and a.evaluations == b.evaluations
+    for x, y in zip(a.peaks, b.peaks, strict=True):
+        assert np.array_equal(x.z, y.z) and x.S == y.S
+
+
+def test_custom_operators_or_fitness_take_the_python_path(setup):
+    from multipreview.ga import BlendCrossover
+
+    class MyCross(BlendCrossover):
+        pass
+
+    _, field = setup
+    assert not GeneticAlgorithm(field, crossover=MyCross()).fused
+
+    class MyGA(GeneticAlgorithm):
+        def fitness(self, Z, Q0, target, field=None):
+            return super().fitness(Z, Q0, target, field)
+
+    assert not MyGA(field).fused
