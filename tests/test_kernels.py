@@ -203,3 +203,40 @@ def test_clearing_equals_plain_python(capacity):
         keep = np.zeros(P, dtype=np.bool_)
         nw = clearing_kernel(Z, fit, np.argsort(-fit, kind="stable"), radius, capacity, keep)
         assert nw == python_clearing(Z, fit, radius, 1).sum()
+
+
+def test_two_column_singular_values_match_the_svd():
+    """Closed form (Lagrange's identity for the product): within 1e-15 sigma_max^2 of LAPACK."""
+    from multipreview.kernels.linalg import jacobi_singular_values, two_column_singular_values
+
+    rng = np.random.default_rng(9)
+    sig, sj = np.empty(2), np.empty(2)
+    for _ in range(3000):
+        m = int(rng.integers(2, 7))
+        B = rng.normal(size=(m, 2))
+        if rng.random() < 0.3:  # nearly parallel columns: a tiny sigma_2
+            B[:, 1] = B[:, 0] * rng.normal() + B[:, 1] * 10.0 ** -float(rng.integers(1, 12))
+        B *= 10.0 ** float(rng.integers(-3, 3))
+        s = np.linalg.svd(B, compute_uv=False)
+        two_column_singular_values(B.copy(), sig)
+        assert sig[0] >= sig[1] >= 0.0
+        scale = s[0] * s[0]
+        assert abs(sig[0] * sig[1] - s[0] * s[1]) <= 1e-15 * scale
+        assert abs(sig[0] - s[0]) <= 1e-15 * s[0] and abs(sig[1] - s[1]) <= 1e-15 * s[0]
+        jacobi_singular_values(B.copy(), sj)
+        assert abs(np.prod(sj) - s[0] * s[1]) <= 1e-15 * scale
+
+
+def test_closed_form_evaluator_agrees_with_the_reference():
+    from multipreview.evaluator import make_evaluator
+    from multipreview.scene import load_scene
+
+    robot, scene = PA10_PAPER.robot(), load_scene("pa10-paper")
+    Q = robot.random_configurations(300, np.random.default_rng(10))
+    jac = make_evaluator(robot, PA10_PAPER.task, scene, "fast").evaluate(Q)
+    closed = make_evaluator(robot, PA10_PAPER.task, scene, "fast", closed_form=True).evaluate(Q)
+    ref = make_evaluator(robot, PA10_PAPER.task, scene, "reference").evaluate(Q)
+    assert np.array_equal(closed.ranks, ref.ranks) and np.array_equal(jac.ranks, ref.ranks)
+    scale = np.max(ref.volumes)
+    assert np.max(np.abs(closed.volumes - ref.volumes)) <= 1e-14 * scale
+    assert np.max(np.abs(closed.volumes - jac.volumes)) <= 1e-14 * scale
