@@ -1,7 +1,12 @@
 """The 1-step GA on the PA10 paper scenario: generation time, evaluations to 1 %, peaks.
 
 - time of one generation (chart IK + S for the children and immigrants, selection,
-  clearing) against population size, on a population already converged at t = 0;
+  clearing) against population size, on a population already converged at t = 0,
+  for the compiled generation (the default, ``GAConfig.fused``) and the Python one,
+  and where a generation of 64 spends its time on each path (the compiled one:
+  the random draws, the one kernel call that makes, solves and evaluates the new
+  rows, and the rest: selection fitness, survivors and clearing);
+- rows and field calls of ``peaks()`` and of a climb;
 - evaluations (one = chart IK + S of one individual) until the GA's best comes
   within 1 % of the optimum of the 0.5-degree grid (``multipreview map``), from
   scratch at t = 0, 6, 12, 18 s, median over seeds;
@@ -25,7 +30,8 @@ from _common import compare_with_baseline, emit, print_table, time_call
 from multipreview.distribution import amsip_map
 from multipreview.evaluator import make_evaluator
 from multipreview.field import ChartField
-from multipreview.ga import GAConfig, GeneticAlgorithm
+from multipreview.ga import GAConfig, GeneticAlgorithm, fused
+from multipreview.kernels import ga as kernels_ga
 from multipreview.scenario import load_scenario
 
 POPULATIONS = (16, 32, 64, 128, 256, 512)
@@ -62,6 +68,48 @@ def generation_parts(ga: GeneticAlgorithm, target, reps: int) -> dict[str, float
     return {"chart": c, "evaluator": e, "rest": total - c - e, "total": total}
 
 
+def fused_generation_parts(ga: GeneticAlgorithm, target, reps: int) -> dict[str, float]:
+    """Mean split of one compiled generation [s]: draws, the kernel call, the rest."""
+    draws, kernel = Timed(fused.draws), Timed(kernels_ga.offspring_rows)
+    fused.draws, kernels_ga.offspring_rows = draws, kernel  # type: ignore[assignment]
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        ga._generation(target)
+    total = (time.perf_counter() - t0) / reps
+    fused.draws, kernels_ga.offspring_rows = draws.func, kernel.func  # type: ignore[assignment]
+    d, k = draws.seconds / reps, kernel.seconds / reps
+    return {"draws": d, "kernel": k, "rest": total - d - k, "total": total}
+
+
+def peaks_work(ga: GeneticAlgorithm, target, reps: int) -> dict[str, float]:
+    """Time [s], rows and field calls of ``peaks()`` and of one climb (h = 0.02)."""
+    calls = Timed(ga.field.solve)
+    ga.field.solve = calls  # type: ignore[method-assign]
+    out: dict[str, float] = {}
+    best = ga.peaks()[0]
+    for name, work in (
+        ("peaks", lambda: ga.peaks()),
+        ("climb", lambda: ga.climb(best, target, h=0.02)),
+    ):
+        rows0, n0, t0 = ga.field.evaluations, 0, time.perf_counter()
+        calls.seconds, count = 0.0, [0]
+        inner = calls.func
+
+        def counted(*a, inner=inner, count=count, **k):
+            count[0] += 1
+            return inner(*a, **k)
+
+        calls.func = counted
+        for _ in range(reps):
+            work()
+        calls.func = inner
+        out[f"{name}_s"] = (time.perf_counter() - t0) / reps
+        out[f"{name}_rows"] = (ga.field.evaluations - rows0) / reps
+        out[f"{name}_field_calls"] = (count[0] - n0) / reps
+    ga.field.solve = calls.func  # type: ignore[method-assign]
+    return out
+
+
 def evals_to(ga: GeneticAlgorithm, target, goal: float, start_evals: int = 0) -> int | None:
     """Evaluations from ``start_evals`` until the best S >= goal (None if not within CAP)."""
     assert ga.population is not None
@@ -86,35 +134,57 @@ def main() -> None:
     chart = scen.chart()
     ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
 
-    gen_rows, generation_s = [], {}
+    gen_rows, generation_s, python_s = [], {}, {}
     for P in pops:
-        ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(population=P, seed=0))
         target = scen.path.target(0.0)
-        ga.solve(target, max_generations=60)
-        t = time_call(
-            lambda ga=ga, target=target: ga._generation(target), min_time=0.1 if args.quick else 1.0
-        )
+        per_path = {}
+        for use_fused in (True, False):
+            ga = GeneticAlgorithm(
+                ChartField(chart, ev), GAConfig(population=P, seed=0, fused=use_fused)
+            )
+            ga.solve(target, max_generations=60)
+            per_path[use_fused] = time_call(
+                lambda ga=ga, target=target: ga._generation(target),
+                min_time=0.1 if args.quick else 1.0,
+            )
+        t, tp = per_path[True], per_path[False]
         generation_s[str(P)] = t["median"]
+        python_s[str(P)] = tp["median"]
         gen_rows.append(
             [
                 str(P),
                 f"{t['median'] * 1e3:.3f}",
                 f"{t['p95'] * 1e3:.3f}",
                 f"{t['median'] / P * 1e6:.1f}",
+                f"{tp['median'] * 1e3:.3f}",
+                f"x{tp['median'] / t['median']:.2f}",
             ]
         )
     print_table(
-        "One generation, chart IK + S included (1 thread)",
-        ["population", "median ms", "p95 ms", "us / individual"],
+        "One generation, chart IK + S included (1 thread): compiled (default) and Python",
+        ["population", "median ms", "p95 ms", "us / individual", "Python ms", "speed-up"],
         gen_rows,
+    )
+    reps = 50 if args.quick else 500
+    ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(population=64, seed=0, fused=False))
+    ga.solve(scen.path.target(0.0), max_generations=60)
+    parts = generation_parts(ga, scen.path.target(0.0), reps)
+    split = ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in parts.items())
+    print(
+        f"One Python generation of 64, mean split (1 thread): {split}; "
+        f"chart {parts['chart'] / 64 * 1e6:.1f} us per individual"
     )
     ga = GeneticAlgorithm(ChartField(chart, ev), GAConfig(population=64, seed=0))
     ga.solve(scen.path.target(0.0), max_generations=60)
-    parts = generation_parts(ga, scen.path.target(0.0), 50 if args.quick else 500)
-    split = ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in parts.items())
+    fparts = fused_generation_parts(ga, scen.path.target(0.0), reps)
+    split = ", ".join(f"{k} {v * 1e3:.3f} ms" for k, v in fparts.items())
+    print(f"One compiled generation of 64, mean split (1 thread): {split}")
+    work = peaks_work(ga, scen.path.target(0.0), 5 if args.quick else 50)
     print(
-        f"One generation of 64, mean split (1 thread): {split}; "
-        f"chart {parts['chart'] / 64 * 1e6:.1f} us per individual\n"
+        f"peaks(): {work['peaks_s'] * 1e3:.3f} ms, {work['peaks_rows']:.0f} rows in "
+        f"{work['peaks_field_calls']:.0f} field call(s); climb (h = 0.02): "
+        f"{work['climb_s'] * 1e3:.3f} ms, {work['climb_rows']:.0f} rows in "
+        f"{work['climb_field_calls']:.0f} field call(s) besides its kernel\n"
     )
 
     maps = {
@@ -193,6 +263,9 @@ def main() -> None:
         "scenario": scen.name,
         "generation_s": generation_s,
         "generation_parts_s": parts,
+        "generation_python_s": python_s,
+        "generation_fused_parts_s": fparts,
+        "peaks_and_climb": work,
         "evals_to_1pct": evals,
         "evals_to_1pct_after_move": after_move,
         "grid_step_deg": float(np.degrees(step)),

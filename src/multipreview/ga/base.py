@@ -32,6 +32,9 @@ from multipreview.ga.operators import (
     clearing,
 )
 
+#: peaks() evaluates the hill tests of this many candidates per peak still to find at once
+HILL_WINDOW = 2
+
 
 @dataclass(frozen=True)
 class GAConfig:
@@ -350,8 +353,10 @@ class GeneticAlgorithm:
         The clearing winners, less those on a better peak's hill: by the hill-valley
         test (Ursem 1999), a winner is dropped when S at 3 points on the segment to a
         better accepted peak nearby (within 3 niche radii) never falls below its own.
-        The tests of every candidate pair are evaluated in one field call, then the
-        candidates are taken best first against the peaks accepted so far.
+        Candidates are taken best first against the peaks accepted so far; when a
+        candidate needs a test, the tests of it and of every later candidate against
+        the peaks accepted so far are evaluated in one field call (a field call per
+        accepted peak that has a later candidate nearby, not one per test).
 
         Args:
             max_peaks: at most this many.
@@ -366,41 +371,73 @@ class GeneticAlgorithm:
         P = self.population
         if P is None or self._target is None:
             return []
-        r = self.config.niche_radius
         winners = np.flatnonzero(self._winner_mask())
         cands = [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in winners]
         if polish:
             cands = [self._climb(p, self._target) for p in cands]
         cands.sort(key=lambda p: -p.S)
-        hill = self._hill_tests(cands) if merge else {}
         accepted: list[int] = []
-        for j, c in enumerate(cands):
-            if len(accepted) >= max_peaks:
-                break
-            near = [i for i in accepted if np.max(np.abs(cands[i].z - c.z)) < 3 * r]
-            if any(np.max(np.abs(cands[i].z - c.z)) < 1e-2 or hill.get((i, j)) for i in near):
+        hill: dict[tuple[int, int], bool] = {}
+        j = 0
+        while j < len(cands) and len(accepted) < max_peaks:
+            decided = self._on_accepted_hill(cands, j, accepted, hill, merge)
+            if decided is None:  # tests against the accepted peaks are missing: one batch
+                stop = j + HILL_WINDOW * (max_peaks - len(accepted))
+                hill.update(self._hill_tests(cands, accepted, range(j, stop), hill))
                 continue
-            accepted.append(j)
+            if not decided:
+                accepted.append(j)
+            j += 1
         return [cands[i] for i in accepted]
 
-    def _hill_tests(self, cands: list[Peak]) -> dict[tuple[int, int], bool]:
-        """Hill-valley tests of every pair ``(i, j)``, i before j, that the peaks may need.
+    def _on_accepted_hill(
+        self,
+        cands: list[Peak],
+        j: int,
+        accepted: list[int],
+        hill: dict[tuple[int, int], bool],
+        merge: bool,
+    ) -> bool | None:
+        """Whether ``cands[j]`` is on an accepted peak's hill (None: a needed test is missing).
+
+        True when an accepted peak within 3 niche radii is within 1e-2 rad, or passes
+        the hill-valley test with it (``hill[(i, j)]``).
+        """
+        r = self.config.niche_radius
+        missing = False
+        for i in accepted:
+            d = float(np.max(np.abs(cands[i].z - cands[j].z)))
+            if d >= 3 * r:
+                continue
+            if d < 1e-2 or hill.get((i, j), False):
+                return True
+            missing = missing or (merge and (i, j) not in hill)
+        return None if missing else False
+
+    def _hill_tests(
+        self,
+        cands: list[Peak],
+        accepted: list[int],
+        todo: range,
+        known: dict[tuple[int, int], bool],
+    ) -> dict[tuple[int, int], bool]:
+        """Hill-valley tests of the candidates ``todo`` against the accepted peaks, one field call.
 
         ``(i, j)`` is True when S at 3 points of the segment from ``cands[j]`` to the
         better ``cands[i]`` (warm-started from ``cands[j].q``) never falls below
         ``cands[j].S``: they are on one hill. Only pairs within 3 niche radii and
-        1e-2 rad or more apart are tested, all in one field call.
+        1e-2 rad or more apart and not ``known`` are tested. Every such test is needed
+        by the sequential acceptance unless a candidate is dropped by another first.
         """
         r = self.config.niche_radius
         pairs = [
             (i, j)
-            for j in range(len(cands))
-            for i in range(j)
-            if 1e-2 <= np.max(np.abs(cands[i].z - cands[j].z)) < 3 * r
+            for j in todo
+            if j < len(cands)
+            for i in accepted
+            if (i, j) not in known and 1e-2 <= np.max(np.abs(cands[i].z - cands[j].z)) < 3 * r
         ]
-        if not pairs:
-            return {}
-        assert self._target is not None
+        assert self._target is not None and pairs
         frac = np.array([0.25, 0.5, 0.75])[:, None]
         Z = np.concatenate([cands[j].z + frac * (cands[i].z - cands[j].z) for i, j in pairs])
         Q0 = np.repeat(np.array([cands[j].q for _, j in pairs]), 3, axis=0)
