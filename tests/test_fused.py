@@ -120,3 +120,15 @@ def test_custom_operators_or_fitness_take_the_python_path(setup):
             return super().fitness(Z, Q0, target, field)
 
     assert not MyGA(field).fused
+
+
+def test_fused_generation_on_two_threads_equals_one(setup):
+    scen, field = setup
+    two = ChartField(field.chart, field.evaluator, threads=2)
+    a = GeneticAlgorithm(field, GAConfig(seed=6))
+    b = GeneticAlgorithm(two, GAConfig(seed=6))
+    assert b.field.fast.threads == 2 and b.fused
+    for t in (0.0, 0.4):
+        for ga in (a, b):
+            ga.step(scen.path.target(t), generations=4)
+        _same_population(a, b)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -94,6 +95,9 @@ def offspring(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int8]]:
     """Children and immigrants with their chart solves and S, in one kernel call.
 
+    With several chart threads (``ChartField(threads=...)``) the rows are solved in
+    a second, parallel call (rows are independent: the same results).
+
     Rows the evaluator kernel flags are recomputed by the evaluator (which hands
     them to the reference backend). Returns ``(Z, Q, S, status)``.
     """
@@ -105,10 +109,24 @@ def offspring(
     status = np.empty(N, dtype=np.int8)
     residual, its, flags = np.empty(N), np.empty(N, dtype=np.int64), np.empty(N, dtype=np.bool_)
     fld = _field_args(ga, target, N, ga.child_field.fast.max_iterations)
-    kg.offspring_rows(
-        Pop.Z, Pop.Q, Pop.S, shared, dr, operators(ga), ga.chart.home, fld,
-        Z, Q, S, status, residual, its, flags,
-    )  # fmt: skip
+    threads = ga.field.fast.threads
+    if threads > 1 and N > 1:
+        kg.new_rows(Pop.Z, Pop.Q, Pop.S, shared, dr, operators(ga), ga.chart.home, Z, Q)
+        previous = numba.get_num_threads()
+        numba.set_num_threads(min(threads, int(numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+        try:
+            cp, P, R, cap, ap, safety = fld
+            chunks = min(N, 4 * threads)
+            kf.field_rows_parallel(
+                Q, Z, cp, P, R, cap, ap, safety, S, status, residual, its, flags, chunks
+            )
+        finally:
+            numba.set_num_threads(previous)
+    else:
+        kg.offspring_rows(
+            Pop.Z, Pop.Q, Pop.S, shared, dr, operators(ga), ga.chart.home, fld,
+            Z, Q, S, status, residual, its, flags,
+        )  # fmt: skip
     if flags.any():
         S[flags] = ga.child_field.evaluator(Q[flags])
     ga.field.evaluations += N

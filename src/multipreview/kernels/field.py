@@ -13,7 +13,7 @@ recomputes it with the reference backend; and the pattern search of
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from multipreview.kernels import CONVERGED
 from multipreview.kernels.amsip import amsip_scratch, evaluate_row
@@ -55,20 +55,42 @@ def solve_row(q, z, cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, d
 
 
 @njit(cache=True, error_model="numpy")
-def field_rows(Q, Z, cp, P, R, max_iter, ap, safety, S, status, residual, iterations, flags):
-    """:func:`solve_row` for every row (in place on Q, the warm starts), on this thread."""
+def field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, out):
+    """:func:`solve_row` for rows ``start:stop`` (in place on Q, the warm starts).
+
+    ``out = (S, status, residual, iterations, flags)``, each ``(N,)``.
+    """
+    S, status, residual, iterations, flags = out
     n, m = Q.shape[1], cp.rows.shape[0]
     csc = chart_scratch(n, m)
     asc = amsip_scratch(n, ap.rows.shape[0])
-    L = n - 1
-    ranks = np.empty(L, dtype=np.int64)
-    vols = np.empty(L)
-    dists = np.empty(L)
-    for k in range(Q.shape[0]):
+    ranks = np.empty(n - 1, dtype=np.int64)
+    vols = np.empty(n - 1)
+    dists = np.empty(n - 1)
+    for k in range(start, stop):
         s, st, res, it, fl = solve_row(
             Q[k], Z[k], cp, P[k], R[k], max_iter, ap, safety, csc, asc, ranks, vols, dists
         )
         S[k], status[k], residual[k], iterations[k], flags[k] = s, st, res, it, fl
+
+
+@njit(cache=True, error_model="numpy")
+def field_rows(Q, Z, cp, P, R, max_iter, ap, safety, S, status, residual, iterations, flags):
+    """:func:`solve_row` for every row (in place on Q, the warm starts), on this thread."""
+    out = (S, status, residual, iterations, flags)
+    field_range(0, Q.shape[0], Q, Z, cp, P, R, max_iter, ap, safety, out)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def field_rows_parallel(
+    Q, Z, cp, P, R, max_iter, ap, safety, S, status, residual, iterations, flags, n_chunks
+):
+    """:func:`field_rows` in ``n_chunks`` chunks of rows over numba's threads."""
+    N = Q.shape[0]
+    for c in prange(n_chunks):
+        start, stop = c * N // n_chunks, (c + 1) * N // n_chunks
+        out = (S, status, residual, iterations, flags)
+        field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, out)
 
 
 @njit(cache=True, error_model="numpy")

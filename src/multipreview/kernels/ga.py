@@ -143,6 +143,13 @@ def immigrants(PZ, PQ, PS, dr, home, start, Z, Q0):
 
 
 @njit(cache=True, error_model="numpy")
+def new_rows(PZ, PQ, PS, shared, dr, op, home, Z, Q0):
+    """Children then immigrants into ``Z, Q0`` (genes and warm starts), unsolved."""
+    children(PZ, PQ, shared, dr, op, Z, Q0)
+    immigrants(PZ, PQ, PS, dr, home, dr.ia.shape[0], Z, Q0)
+
+
+@njit(cache=True, error_model="numpy")
 def offspring_rows(PZ, PQ, PS, shared, dr, op, home, fld, Z, Q, S, status, residual, its, flags):
     """One generation's new rows: children and immigrants, their chart solves and S.
 
