@@ -5,6 +5,8 @@ configurations within the joint limits (seed 0), for
 
 - ``fast``: the numba backend through ``Evaluator.evaluate`` (everything included),
   on one thread and on all cores;
+- ``fast closed-form SVD``: the same with ``closed_form=True`` (singular values of
+  the two-column avoidance matrices in closed form instead of Jacobi sweeps);
 - ``reference``: the Pinocchio + Coal + numpy backend;
 - ``loop``: what a user would write without multipreview: per configuration,
   Pinocchio's ``computeJointJacobians`` and ``getFrameJacobian`` for every link
@@ -125,6 +127,7 @@ def main() -> None:
     task = PA10_PAPER.task
     fast1 = make_evaluator(robot, task, scene, "fast", threads=1)
     fast_all = make_evaluator(robot, task, scene, "fast", threads=None)
+    closed = make_evaluator(robot, task, scene, "fast", threads=1, closed_form=True)
     ref = make_evaluator(robot, task, scene, "reference")
     loop = plain_loop(robot, fast1.task, scene)
     Q = robot.random_configurations(max(sizes), np.random.default_rng(0))
@@ -139,18 +142,26 @@ def main() -> None:
     cores = int(numba.config.NUMBA_NUM_THREADS)
     rows, res = (
         [],
-        {"fast_1thread_per_s": {}, "reference_1thread_per_s": {}, "fast_all_cores_per_s": {}},
+        {
+            "fast_1thread_per_s": {},
+            "reference_1thread_per_s": {},
+            "fast_all_cores_per_s": {},
+            "fast_closed_form_1thread_per_s": {},
+        },
     )
     for n in sizes:
         Qn = Q[:n]
         t_fast = time_call(lambda Qn=Qn: fast1.evaluate(Qn), min_time=min_time)
         t_all = time_call(lambda Qn=Qn: fast_all.evaluate(Qn), min_time=min_time)
+        t_closed = time_call(lambda Qn=Qn: closed.evaluate(Qn), min_time=min_time)
         t_ref = time_call(lambda Qn=Qn: ref.evaluate(Qn), warmup=1, min_time=min_time, min_reps=3)
         res["fast_1thread_per_s"][str(n)] = n / t_fast["median"]
         res["fast_all_cores_per_s"][str(n)] = n / t_all["median"]
         res["reference_1thread_per_s"][str(n)] = n / t_ref["median"]
+        res["fast_closed_form_1thread_per_s"][str(n)] = n / t_closed["median"]
         for name, t in (
             ("fast 1 thread", t_fast),
+            ("fast closed-form SVD", t_closed),
             (f"fast {cores} threads", t_all),
             ("reference", t_ref),
         ):
@@ -198,6 +209,7 @@ def main() -> None:
         "reference_1thread_per_s": res["reference_1thread_per_s"],
         "loop_1thread_per_s": loop_per_s,
         "fast_all_cores_per_s": res["fast_all_cores_per_s"],
+        "fast_closed_form_1thread_per_s": res["fast_closed_form_1thread_per_s"],
         "fast_vs_loop_512": ratio,
         "cores": cores,
         "cold_first_call_s": cold[1],
