@@ -16,11 +16,24 @@ chunk, never as numbered tuples. Outside this package only
 :class:`multipreview.chart.FastChart`, :mod:`multipreview.evaluator.fast` and the
 GA's thin wrappers call kernels.
 
+Kernels that allocate nothing (every per-row kernel and its helpers) are compiled
+with :data:`NO_NRT`: without numba's reference counting. Each array taken out of a
+NamedTuple otherwise costs an atomic increment and decrement, and per row these
+made the split kernels 1.3-1.8 times slower than the monolithic ones they replace;
+without them they are faster. Scratch constructors and batch loops (which
+allocate, or run in parallel) keep it.
+
 The chart kernel's status codes are defined here once; they equal
 :class:`multipreview.chart.IKStatus` (a test holds them so).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 #: Chart status codes of the compiled solver (= ``multipreview.chart.IKStatus``).
 CONVERGED, JOINT_LIMIT, NO_CONVERGENCE = 0, 1, 2
+
+#: ``njit`` options of a kernel that allocates nothing: no reference counting
+#: (``_nrt`` is numba's flag for it).
+NO_NRT: dict[str, Any] = {"_nrt": False}

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
+from multipreview.kernels import NO_NRT
 from multipreview.kernels.distance import DistanceScratch, distance_scratch, link_distances
 from multipreview.kernels.kinematics import Frames, chain_frames, frames_scratch, jacobian_column
 from multipreview.kernels.linalg import (
@@ -110,10 +111,9 @@ def amsip_scratch(n, m):
     )
 
 
-@njit(cache=True, error_model="numpy")
-def task_jacobians(prob, sc):
-    """``sc.J[i, :, j]``: task rows of tip i's Jacobian column j, zero for j > i (Eq. 5)."""
-    fr, J, col, rows = sc.fr, sc.J, sc.col, prob.rows
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def task_jacobians(tips, pw, aw, prismatic, rows, J, col):
+    """``J[i, :, j]``: task rows of tip i's Jacobian column j, zero for j > i (Eq. 5)."""
     n, m = J.shape[0], J.shape[1]
     for i in range(n):
         for j in range(n):
@@ -121,27 +121,25 @@ def task_jacobians(prob, sc):
                 for r in range(m):
                     J[i, r, j] = 0.0
                 continue
-            jacobian_column(fr.tips, fr.pw, fr.aw, prob.prismatic, i, j, col)
+            jacobian_column(tips, pw, aw, prismatic, i, j, col)
             for r in range(m):
                 J[i, r, j] = col[rows[r]]
 
 
-@njit(cache=True, error_model="numpy")
-def hand_null_space(sc):
-    """N = ``sc.Qm[:, m:]`` for the hand's ``J_n`` (Eq. 17); True if J_n is nearly singular."""
-    J, A = sc.J, sc.A
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def hand_null_space(J, A, Qm, v):
+    """N = ``Qm[:, m:]`` for the hand's ``J_n = J[n-1]`` (Eq. 17); True if J_n is near-singular."""
     n, m = J.shape[0], J.shape[1]
     for a in range(n):
         for b in range(m):
             A[a, b] = J[n - 1, b, a]
-    dmin, dmax = householder_null_space(A, sc.Qm, sc.v)
+    dmin, dmax = householder_null_space(A, Qm, v)
     return dmin <= 1e-6 * max(1.0, dmax)
 
 
-@njit(cache=True, error_model="numpy")
-def _avoidance_matrix(i, sc):
-    """``sc.B = J_i N`` (Eq. 24), the columns j <= i of J_i only."""
-    J, Qm, B = sc.J, sc.Qm, sc.B
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def _avoidance_matrix(i, J, Qm, B):
+    """``B = J_i N`` (Eq. 24), the columns j <= i of J_i only."""
     m = J.shape[1]
     kd = J.shape[0] - m
     for r in range(m):
@@ -152,7 +150,7 @@ def _avoidance_matrix(i, sc):
             B[r, c] = s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _rank_and_sort(sig, kd):
     """Rank of sorted-descending ``sig[:kd]`` at tolerance ``RANK_RTOL max(1, sigma_max)``.
 
@@ -181,40 +179,44 @@ def _rank_and_sort(sig, kd):
     return rank, flag
 
 
-@njit(cache=True, error_model="numpy")
-def link_volume(i, prob, sc):
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def link_volume(i, J, Qm, B, sig, g, closed_form):
     """Rank and volume of link i's avoidance ellipsoid (Eq. 24-26); returns (rank, vol, flag).
 
-    The volume is the product of the top ``generic[i]`` singular values (0 when the
-    generic rank is 0; manipulability.py's definition).
+    The volume is the product of the top ``g`` (the generic rank) singular values, 0
+    when g is 0 (manipulability.py's definition).
     """
-    kd = sc.B.shape[1]
-    _avoidance_matrix(i, sc)
-    if prob.closed_form and kd == 2:
-        two_column_singular_values(sc.B, sc.sig)
+    kd = B.shape[1]
+    _avoidance_matrix(i, J, Qm, B)
+    if closed_form and kd == 2:
+        two_column_singular_values(B, sig)
     else:
-        jacobi_singular_values(sc.B, sc.sig)
-    rank, flag = _rank_and_sort(sc.sig, kd)
-    g = prob.generic[i]
+        jacobi_singular_values(B, sig)
+    rank, flag = _rank_and_sort(sig, kd)
     vol = 1.0
     for c in range(g):
-        vol *= sc.sig[c]
+        vol *= sig[c]
     return rank, (vol if g > 0 else 0.0), flag
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def evaluate_row(q, prob, sc, ranks_out, vol_out, dist_out):
-    """Evaluate one configuration q [rad]; return True if it needs the reference backend."""
+    """Evaluate one configuration q [rad]; return True if it needs the reference backend.
+
+    The NamedTuples are unpacked here once per row: the helpers take arrays.
+    """
     n = q.shape[0]
-    chain_frames(q, prob, sc.fr)
-    task_jacobians(prob, sc)
-    flag = hand_null_space(sc)
+    fr, J, Qm, B, sig = sc.fr, sc.J, sc.Qm, sc.B, sc.sig
+    generic, closed_form = prob.generic, prob.closed_form
+    chain_frames(q, prob, fr)
+    task_jacobians(fr.tips, fr.pw, fr.aw, prob.prismatic, prob.rows, J, sc.col)
+    flag = hand_null_space(J, sc.A, Qm, sc.v)
     for i in range(n - 1):
-        rank, vol, f = link_volume(i, prob, sc)
+        rank, vol, f = link_volume(i, J, Qm, B, sig, generic[i], closed_form)
         ranks_out[i] = rank
         vol_out[i] = vol
         flag = flag or f
-    link_distances(prob, sc.fr.Rw, sc.fr.pw, sc.ds, dist_out)
+    link_distances(prob, fr.Rw, fr.pw, sc.ds, dist_out)
     return flag
 
 

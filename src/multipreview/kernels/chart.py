@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
-from multipreview.kernels import CONVERGED, JOINT_LIMIT, NO_CONVERGENCE
+from multipreview.kernels import CONVERGED, JOINT_LIMIT, NO_CONVERGENCE, NO_NRT
 from multipreview.kernels.kinematics import (
     Frames,
     chain_frames,
@@ -106,7 +106,7 @@ def chart_scratch(n, m):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def task_residual(q, prob, p_d, R_d, sc, r):
     """Hand error in the task rows into ``r`` (as ``chart.task_residual``).
 
@@ -139,7 +139,7 @@ def task_residual(q, prob, p_d, R_d, sc, r):
     return math.sqrt(norm), theta
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def residual_jacobian(prob, theta, sc):
     """``sc.Jr``: Jacobian of the task residual on the free joints at the kinematics in sc.
 
@@ -163,7 +163,7 @@ def residual_jacobian(prob, theta, sc):
             sc.Jr[k, c] = full[rows[k]]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def newton_step(sc):
     """``sc.step = -Jr^-1 r`` capped at 0.5 rad (norm); False if Jr is singular."""
     m = sc.r.shape[0]
@@ -182,7 +182,7 @@ def newton_step(sc):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def line_search(q, norm, prob, p_d, R_d, sc):
     """Backtracking along ``sc.step`` (alpha = 1, 1/2, ... > 1e-4), clipped to the limits.
 
@@ -210,7 +210,7 @@ def line_search(q, norm, prob, p_d, R_d, sc):
     return False, norm, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _start(q, z, prob):
     """Set the redundant joints to z and clip the free ones; False if z is outside the limits."""
     red, free, lower, upper = prob.red, prob.free, prob.lower, prob.upper
@@ -224,7 +224,7 @@ def _start(q, z, prob):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _failure_status(q, prob):
     """JOINT_LIMIT when a free joint sits on a limit (Newton stalled there), else NO_CONVERGENCE."""
     free, lower, upper = prob.free, prob.lower, prob.upper
@@ -235,7 +235,7 @@ def _failure_status(q, prob):
     return NO_CONVERGENCE
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def chart_newton(q, z, prob, p_d, R_d, max_iter, sc):
     """One chart solve in place on the warm start q (as ``chart._newton``).
 

@@ -15,6 +15,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from multipreview.kernels import NO_NRT
+
 #: Obstacle kinds handled in closed form; others are left to Coal.
 OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_OTHER = 0, 1, 2, -1
 
@@ -55,12 +57,12 @@ def distance_scratch():
     )
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _clamp01(x: float) -> float:
     return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def point_box_sdf(x0: float, x1: float, x2: float, h: np.ndarray) -> float:
     """Signed distance of point x to the centred box of half sizes h [m]."""
     q0 = abs(x0) - h[0]
@@ -72,7 +74,7 @@ def point_box_sdf(x0: float, x1: float, x2: float, h: np.ndarray) -> float:
     return outside + inside
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _point_box_dist2(x0: float, x1: float, x2: float, h0: float, h1: float, h2: float) -> float:
     e0 = abs(x0) - h0
     e1 = abs(x1) - h1
@@ -87,7 +89,7 @@ def _point_box_dist2(x0: float, x1: float, x2: float, h0: float, h1: float, h2: 
     return s
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _axis_terms(a: float, d: float, h: float, tm: float) -> tuple[float, float]:
     """One axis's part of the squared distance's quadratic on an interval: (d^2, d (a -+ h)).
 
@@ -102,7 +104,7 @@ def _axis_terms(a: float, d: float, h: float, tm: float) -> tuple[float, float]:
     return 0.0, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _face_breakpoints(a, d0, d1, d2, h, ts):
     """Sorted parameters in (0, 1) where a + t d crosses a face plane, framed by 0 and 1.
 
@@ -126,7 +128,7 @@ def _face_breakpoints(a, d0, d1, d2, h, ts):
     return nt + 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _outside_distance2(a, d0, d1, d2, h, ts, nt):
     """Minimum squared distance of the segment to the box (0 if it enters it).
 
@@ -153,7 +155,7 @@ def _outside_distance2(a, d0, d1, d2, h, ts, nt):
     return best
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _inside_sdf(a, b, d0, d1, d2, h):
     """Minimum over the segment of the box's SDF where the segment touches or enters the box.
 
@@ -178,7 +180,7 @@ def _inside_sdf(a, b, d0, d1, d2, h):
     return best
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def segment_box_sdf(a: np.ndarray, b: np.ndarray, h: np.ndarray, ts: np.ndarray) -> float:
     """Signed distance from segment [a, b] to a centred axis-aligned box of half sizes h.
 
@@ -196,7 +198,7 @@ def segment_box_sdf(a: np.ndarray, b: np.ndarray, h: np.ndarray, ts: np.ndarray)
     return _inside_sdf(a, b, d0, d1, d2, h)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _point_segment2(
     x0: float, x1: float, x2: float, p: np.ndarray, d0: float, d1: float, d2: float, dd: float
 ) -> float:
@@ -207,7 +209,7 @@ def _point_segment2(
     return e0 * e0 + e1 * e1 + e2 * e2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _closest_parameters(a, e, f, c, bb):
     """Ericson's closest-point parameters (s, t) of two segments from their dot products."""
     eps = 1e-300
@@ -227,7 +229,7 @@ def _closest_parameters(a, e, f, c, bb):
     return s, t
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
     """Distance between segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection)."""
     d10, d11, d12 = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
@@ -251,58 +253,71 @@ def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarr
     return math.sqrt(best)
 
 
-@njit(cache=True, error_model="numpy")
-def _place(Rw, pw, j, local, out):
-    """``out = p_j + R_j local``: a point fixed in joint frame j, in the world [m]."""
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def _place(Rw, pw, j, local, cc, out):
+    """``out = p_j + R_j local[cc]``: a point fixed in joint frame j, in the world [m]."""
     for r in range(3):
-        out[r] = pw[j, r] + Rw[j, r, 0] * local[0] + Rw[j, r, 1] * local[1] + Rw[j, r, 2] * local[2]
+        out[r] = (
+            pw[j, r]
+            + Rw[j, r, 0] * local[cc, 0]
+            + Rw[j, r, 1] * local[cc, 1]
+            + Rw[j, r, 2] * local[cc, 2]
+        )
 
 
-@njit(cache=True, error_model="numpy")
-def obstacle_distance(prob, o, ds):
-    """Signed distance of the segment ``ds.wa, ds.wb`` (world) to analytic obstacle o [m].
-
-    ``prob`` carries the obstacle arrays ``obs_kind, obs_R, obs_p, obs_param``.
-    """
-    obs_R, obs_p, obs_param = prob.obs_R, prob.obs_p, prob.obs_param
-    ta, tb, z0, z1, h = ds.ta, ds.tb, ds.z0, ds.z1, ds.h
-    for r in range(3):  # into the obstacle's frame: R_o^T (x - p_o)
-        ta[r] = 0.0
-        tb[r] = 0.0
-        for e in range(3):
-            ta[r] += obs_R[o, e, r] * (ds.wa[e] - obs_p[o, e])
-            tb[r] += obs_R[o, e, r] * (ds.wb[e] - obs_p[o, e])
-    kind = prob.obs_kind[o]
-    if kind == OBS_BOX:
-        h[0], h[1], h[2] = obs_param[o, 0], obs_param[o, 1], obs_param[o, 2]
-        return segment_box_sdf(ta, tb, h, ds.tsort)
-    if kind == OBS_SPHERE:
-        z0[0] = z0[1] = z0[2] = 0.0
-        return segment_segment(ta, tb, z0, z0) - obs_param[o, 0]
-    z0[0] = z0[1] = 0.0
-    z1[0] = z1[1] = 0.0
-    z0[2] = -obs_param[o, 1]
-    z1[2] = obs_param[o, 1]
-    return segment_segment(ta, tb, z0, z1) - obs_param[o, 0]
-
-
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def link_distances(prob, Rw, pw, ds, dist_out):
     """Each intermediate link's signed distance to the analytic obstacles into ``dist_out``.
 
     ``prob`` carries the link capsules ``cap_joint, cap_a, cap_b, cap_r, cap_link`` and
-    the obstacles; ``Rw, pw`` are the joint frames. A link without a capsule gets +inf.
+    the obstacles ``obs_*``; ``Rw, pw`` are the joint frames, ``ds`` a
+    :class:`DistanceScratch`. A link without a capsule gets +inf. Each link segment
+    is taken into each obstacle's frame, ``R_o^T (x - p_o)``, where the obstacle is
+    centred (one loop: helper calls with many arrays cost more than the maths here).
     """
+    cap_joint, cap_a, cap_b, cap_r = prob.cap_joint, prob.cap_a, prob.cap_b, prob.cap_r
+    obs_kind, obs_R, obs_p, obs_param = prob.obs_kind, prob.obs_R, prob.obs_p, prob.obs_param
+    wa, wb, ta, tb, h, z0, z1 = ds.wa, ds.wb, ds.ta, ds.tb, ds.h, ds.z0, ds.z1
     for i in range(dist_out.shape[0]):
         dist_out[i] = np.inf
-    for cc in range(prob.cap_joint.shape[0]):
-        j = prob.cap_joint[cc] - 1
-        _place(Rw, pw, j, prob.cap_a[cc], ds.wa)
-        _place(Rw, pw, j, prob.cap_b[cc], ds.wb)
+    for cc in range(cap_joint.shape[0]):
+        j = cap_joint[cc] - 1
+        for r in range(3):
+            wa[r] = (
+                pw[j, r]
+                + Rw[j, r, 0] * cap_a[cc, 0]
+                + Rw[j, r, 1] * cap_a[cc, 1]
+                + Rw[j, r, 2] * cap_a[cc, 2]
+            )
+            wb[r] = (
+                pw[j, r]
+                + Rw[j, r, 0] * cap_b[cc, 0]
+                + Rw[j, r, 1] * cap_b[cc, 1]
+                + Rw[j, r, 2] * cap_b[cc, 2]
+            )
         best = np.inf
-        for o in range(prob.obs_kind.shape[0]):
-            if prob.obs_kind[o] == OBS_OTHER:
+        for o in range(obs_kind.shape[0]):
+            kind = obs_kind[o]
+            if kind == OBS_OTHER:
                 continue
-            best = min(best, obstacle_distance(prob, o, ds) - prob.cap_r[cc])
+            for r in range(3):
+                ta[r] = 0.0
+                tb[r] = 0.0
+                for e in range(3):
+                    ta[r] += obs_R[o, e, r] * (wa[e] - obs_p[o, e])
+                    tb[r] += obs_R[o, e, r] * (wb[e] - obs_p[o, e])
+            if kind == OBS_BOX:
+                h[0], h[1], h[2] = obs_param[o, 0], obs_param[o, 1], obs_param[o, 2]
+                dd = segment_box_sdf(ta, tb, h, ds.tsort)
+            elif kind == OBS_SPHERE:
+                z0[0] = z0[1] = z0[2] = 0.0
+                dd = segment_segment(ta, tb, z0, z0) - obs_param[o, 0]
+            else:
+                z0[0] = z0[1] = 0.0
+                z1[0] = z1[1] = 0.0
+                z0[2] = -obs_param[o, 1]
+                z1[2] = obs_param[o, 1]
+                dd = segment_segment(ta, tb, z0, z1) - obs_param[o, 0]
+            best = min(best, dd - cap_r[cc])
         li = prob.cap_link[cc]
         dist_out[li] = min(dist_out[li], best)

@@ -15,12 +15,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from multipreview.kernels import CONVERGED
+from multipreview.kernels import CONVERGED, NO_NRT
 from multipreview.kernels.amsip import amsip_scratch, evaluate_row
 from multipreview.kernels.chart import chart_newton, chart_scratch
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def evaluation_value(q, vols, dists, safety, lower, upper):
     """S of one evaluated row (as ``Evaluator._values``): AMSI times the potential factor.
 
@@ -40,7 +40,7 @@ def evaluation_value(q, vols, dists, safety, lower, upper):
     return S
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def solve_row(q, z, cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, dists):
     """Chart solve of one row in place on q, then S where it converged.
 
@@ -93,7 +93,7 @@ def field_rows_parallel(
         field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, out)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def _best(St):
     """Index of the first largest value (``np.argmax`` order)."""
     i = 0

@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from multipreview.kernels import NO_NRT
 from multipreview.kernels.field import field_rows
 
 
@@ -61,7 +62,7 @@ class Operators(NamedTuple):
     upper: NDArray[np.float64]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def _tournament(fitness, draws):
     """The first of the drawn indices with the largest fitness (``np.argmax`` order)."""
     best = draws[0]
@@ -71,7 +72,7 @@ def _tournament(fitness, draws):
     return best
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def _max_dist(x, y):
     """Max-norm distance of two gene vectors [rad]."""
     d = 0.0
@@ -80,7 +81,7 @@ def _max_dist(x, y):
     return d
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", **NO_NRT)
 def _child(c, a, b, PZ, dr, op, out):
     """Child c of parents a, b into ``out (k,)``: BLX-alpha, kept copy, mutation, clip."""
     for g in range(PZ.shape[1]):
