@@ -16,7 +16,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.chart import HandTarget
+from multipreview.chart import HandTarget, IKStatus
 from multipreview.evaluator.fast import FastEvaluator
 from multipreview.ga.operators import BlendCrossover, GaussianMutation, TournamentSelection
 from multipreview.kernels import field as kf
@@ -109,23 +109,27 @@ def offspring(
     status = np.empty(N, dtype=np.int8)
     residual, its, flags = np.empty(N), np.empty(N, dtype=np.int64), np.empty(N, dtype=np.bool_)
     fld = _field_args(ga, target, N, ga.child_field.fast.max_iterations)
+    # an individual's S is the evaluation of its Q where its chart solve converged
+    known_P = np.where(Pop.status == IKStatus.CONVERGED, Pop.S, np.nan)
+    known = np.empty(N)
+    out = (S, status, residual, its, flags)
     threads = ga.field.fast.threads
     if threads > 1 and N > 1:
-        kg.new_rows(Pop.Z, Pop.Q, Pop.S, shared, dr, operators(ga), ga.chart.home, Z, Q)
+        kg.new_rows(
+            Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), ga.chart.home, Z, Q, known
+        )
         previous = numba.get_num_threads()
         numba.set_num_threads(min(threads, int(numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
         try:
             cp, P, R, cap, ap, safety = fld
             chunks = min(N, 4 * threads)
-            kf.field_rows_parallel(
-                Q, Z, cp, P, R, cap, ap, safety, S, status, residual, its, flags, chunks
-            )
+            kf.field_rows_parallel(Q, Z, cp, P, R, cap, ap, safety, known, *out, chunks)
         finally:
             numba.set_num_threads(previous)
     else:
         kg.offspring_rows(
-            Pop.Z, Pop.Q, Pop.S, shared, dr, operators(ga), ga.chart.home, fld,
-            Z, Q, S, status, residual, its, flags,
+            Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), ga.chart.home, fld,
+            Z, Q, known, out,
         )  # fmt: skip
     if flags.any():
         S[flags] = ga.child_field.evaluator(Q[flags])

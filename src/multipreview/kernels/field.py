@@ -40,25 +40,44 @@ def evaluation_value(q, vols, dists, safety, lower, upper):
     return S
 
 
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def _same(a, b):
+    """Whether two vectors are equal element for element."""
+    for j in range(a.shape[0]):
+        if a[j] != b[j]:
+            return False
+    return True
+
+
 @njit(cache=True, error_model="numpy", **NO_NRT)
-def solve_row(q, z, cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, dists):
+def solve_row(q, z, cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, dists, known):
     """Chart solve of one row in place on q, then S where it converged.
 
+    ``known`` is S of the warm start q itself when it is a configuration already
+    evaluated (NaN if not): a solve that leaves q exactly as it was (converged in
+    0 iterations) then takes it instead of evaluating q again (the same value).
     Returns ``(S, status, residual, iterations, flag)``; flag: the evaluator kernel
     wants the reference backend for this row (S is then the kernel's, to be redone).
     """
+    start = csc.trial  # the chart uses trial only in its line search: free here
+    if not np.isnan(known):
+        for j in range(q.shape[0]):
+            start[j] = q[j]
     st, res, it = chart_newton(q, z, cp, p_d, R_d, max_iter, csc)
     if st != CONVERGED:
         return -np.inf, st, res, it, False
+    if it == 0 and not np.isnan(known) and _same(q, start):
+        return known, st, res, it, False
     flag = evaluate_row(q, ap, asc, ranks, vols, dists)
     return evaluation_value(q, vols, dists, safety, cp.lower, cp.upper), st, res, it, flag
 
 
 @njit(cache=True, error_model="numpy")
-def field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, out):
+def field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, known, out):
     """:func:`solve_row` for rows ``start:stop`` (in place on Q, the warm starts).
 
-    ``out = (S, status, residual, iterations, flags)``, each ``(N,)``.
+    ``known (N,)``: S of each warm start or NaN; ``out = (S, status, residual,
+    iterations, flags)``, each ``(N,)``.
     """
     S, status, residual, iterations, flags = out
     n, m = Q.shape[1], cp.rows.shape[0]
@@ -69,28 +88,30 @@ def field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, out):
     dists = np.empty(n - 1)
     for k in range(start, stop):
         s, st, res, it, fl = solve_row(
-            Q[k], Z[k], cp, P[k], R[k], max_iter, ap, safety, csc, asc, ranks, vols, dists
+            Q[k], Z[k], cp, P[k], R[k], max_iter, ap, safety, csc, asc, ranks, vols, dists, known[k]
         )
         S[k], status[k], residual[k], iterations[k], flags[k] = s, st, res, it, fl
 
 
 @njit(cache=True, error_model="numpy")
-def field_rows(Q, Z, cp, P, R, max_iter, ap, safety, S, status, residual, iterations, flags):
-    """:func:`solve_row` for every row (in place on Q, the warm starts), on this thread."""
-    out = (S, status, residual, iterations, flags)
-    field_range(0, Q.shape[0], Q, Z, cp, P, R, max_iter, ap, safety, out)
+def field_rows(Q, Z, cp, P, R, max_iter, ap, safety, known, out):
+    """:func:`solve_row` for every row (in place on Q, the warm starts), on this thread.
+
+    ``out = (S, status, residual, iterations, flags)``.
+    """
+    field_range(0, Q.shape[0], Q, Z, cp, P, R, max_iter, ap, safety, known, out)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
 def field_rows_parallel(
-    Q, Z, cp, P, R, max_iter, ap, safety, S, status, residual, iterations, flags, n_chunks
+    Q, Z, cp, P, R, max_iter, ap, safety, known, S, status, residual, iterations, flags, n_chunks
 ):
     """:func:`field_rows` in ``n_chunks`` chunks of rows over numba's threads."""
     N = Q.shape[0]
     for c in prange(n_chunks):
         start, stop = c * N // n_chunks, (c + 1) * N // n_chunks
         out = (S, status, residual, iterations, flags)
-        field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, out)
+        field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, known, out)
 
 
 @njit(cache=True, error_model="numpy", **NO_NRT)
@@ -128,7 +149,20 @@ def climb(z, q, S, h, dirs, lower, upper, fld, Zt, Qt, St):
                 Zt[d, g] = min(max(z[g] + h * dirs[d, g], lower[g]), upper[g])
             Qt[d, :] = q
             s, _, _, _, fl = solve_row(
-                Qt[d], Zt[d], cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, dists
+                Qt[d],
+                Zt[d],
+                cp,
+                p_d,
+                R_d,
+                max_iter,
+                ap,
+                safety,
+                csc,
+                asc,
+                ranks,
+                vols,
+                dists,
+                np.nan,
             )
             if fl:
                 return S, rows, False

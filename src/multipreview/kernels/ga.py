@@ -100,11 +100,12 @@ def _child(c, a, b, PZ, dr, op, out):
 
 
 @njit(cache=True, error_model="numpy")
-def children(PZ, PQ, shared, dr, op, Z, Q0):
+def children(PZ, PQ, known_P, shared, dr, op, Z, Q0, known):
     """The children (rows ``0:C`` of ``Z``, ``Q0``): genes and the nearer parent's solution.
 
     ``shared`` is the selection fitness (clearing winners first). Parents further
-    apart than the mating radius give a mutated copy of the first.
+    apart than the mating radius give a mutated copy of the first. ``known[c]`` is
+    the warm-start parent's ``known_P`` (its S where it is an evaluated solution).
     """
     for c in range(dr.ia.shape[0]):
         a = _tournament(shared, dr.ia[c])
@@ -115,14 +116,16 @@ def children(PZ, PQ, shared, dr, op, Z, Q0):
         w = b if _max_dist(Z[c], PZ[b]) < _max_dist(Z[c], PZ[a]) else a
         for j in range(PQ.shape[1]):
             Q0[c, j] = PQ[w, j]
+        known[c] = known_P[w]
 
 
 @njit(cache=True, error_model="numpy")
-def immigrants(PZ, PQ, PS, dr, home, start, Z, Q0):
+def immigrants(PZ, PQ, PS, known_P, dr, home, start, Z, Q0, known):
     """The immigrants (rows ``start:`` of ``Z``, ``Q0``) and their warm starts.
 
     Each starts from the nearest feasible individual's solution (max norm; home when
-    none is feasible), or from its random configuration where ``dr.anywhere``.
+    none is feasible), or from its random configuration where ``dr.anywhere``;
+    ``known`` as in :func:`children` (NaN for home and random starts).
     """
     r = 0
     for i in range(dr.Zi.shape[0]):
@@ -137,27 +140,34 @@ def immigrants(PZ, PQ, PS, dr, home, start, Z, Q0):
                     best, near = d, p
         for j in range(Q0.shape[1]):
             Q0[row, j] = home[j] if near < 0 else PQ[near, j]
+        known[row] = np.nan if near < 0 else known_P[near]
         if dr.anywhere[i]:
+            known[row] = np.nan
             for j in range(Q0.shape[1]):
                 Q0[row, j] = dr.Qr[r, j]
             r += 1
 
 
 @njit(cache=True, error_model="numpy")
-def new_rows(PZ, PQ, PS, shared, dr, op, home, Z, Q0):
-    """Children then immigrants into ``Z, Q0`` (genes and warm starts), unsolved."""
-    children(PZ, PQ, shared, dr, op, Z, Q0)
-    immigrants(PZ, PQ, PS, dr, home, dr.ia.shape[0], Z, Q0)
+def new_rows(PZ, PQ, PS, known_P, shared, dr, op, home, Z, Q0, known):
+    """Children then immigrants into ``Z, Q0`` (genes and warm starts), unsolved.
+
+    ``known_P (P,)`` is each individual's S where its Q is an evaluated solution
+    (NaN elsewhere); ``known (N,)`` receives the warm starts' (see
+    :func:`~multipreview.kernels.field.solve_row`).
+    """
+    children(PZ, PQ, known_P, shared, dr, op, Z, Q0, known)
+    immigrants(PZ, PQ, PS, known_P, dr, home, dr.ia.shape[0], Z, Q0, known)
 
 
 @njit(cache=True, error_model="numpy")
-def offspring_rows(PZ, PQ, PS, shared, dr, op, home, fld, Z, Q, S, status, residual, its, flags):
+def offspring_rows(PZ, PQ, PS, known_P, shared, dr, op, home, fld, Z, Q, known, out):
     """One generation's new rows: children and immigrants, their chart solves and S.
 
     ``fld = (chart problem, target positions, rotations, Newton cap, AMSIP problem,
-    d_s)``; outputs as :func:`~multipreview.kernels.field.field_rows` (Q in place).
+    d_s)``; ``out = (S, status, residual, iterations, flags)`` as
+    :func:`~multipreview.kernels.field.field_rows` (Q in place).
     """
-    children(PZ, PQ, shared, dr, op, Z, Q)
-    immigrants(PZ, PQ, PS, dr, home, dr.ia.shape[0], Z, Q)
+    new_rows(PZ, PQ, PS, known_P, shared, dr, op, home, Z, Q, known)
     cp, P, R, max_iter, ap, safety = fld
-    field_rows(Q, Z, cp, P, R, max_iter, ap, safety, S, status, residual, its, flags)
+    field_rows(Q, Z, cp, P, R, max_iter, ap, safety, known, out)
