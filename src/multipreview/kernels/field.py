@@ -42,8 +42,8 @@ def evaluation_value(q, vols, dists, safety, lower, upper):
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _same(a, b):
-    """Whether two vectors are equal element for element."""
-    for j in range(a.shape[0]):
+    """Whether two vectors are equal element for element (a loop: no generators here)."""
+    for j in range(a.shape[0]):  # noqa: SIM110
         if a[j] != b[j]:
             return False
     return True
