@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from multipreview.chart import HandTarget
 from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
+from multipreview.ga import fused
 from multipreview.ga.operators import (
     BlendCrossover,
     Crossover,
@@ -30,6 +31,9 @@ from multipreview.ga.operators import (
     TournamentSelection,
     clearing,
 )
+
+#: peaks() evaluates the hill tests of this many candidates per peak still to find at once
+HILL_WINDOW = 2
 
 
 @dataclass(frozen=True)
@@ -47,6 +51,13 @@ class GAConfig:
             crossed: the child is a mutated copy of the first (mating restriction,
             so that children do not land in the gaps between peaks).
         seed: random seed; the same seed gives the same run.
+        fused: run a generation and the climbs in compiled kernels when the GA uses
+            the default operators on a fast evaluator (bit for bit the Python path;
+            see :mod:`multipreview.ga.fused`); False forces the Python path.
+        child_iterations: Newton cap for the chart solves of a generation's children
+            and immigrants (None: ``ik_iterations``). A lower cap makes hopeless
+            rows cheaper but can turn a slow convergence into an infeasible child,
+            so it changes runs: off by default.
     """
 
     population: int = 64
@@ -55,6 +66,8 @@ class GAConfig:
     ik_iterations: int = 15
     mating_radius: float = 0.4
     seed: int = 0
+    fused: bool = True
+    child_iterations: int | None = None
 
     def __post_init__(self) -> None:
         """Check every field; ints must be ints, floats finite numbers, each in its range.
@@ -90,6 +103,15 @@ class GAConfig:
                     f"GAConfig.{name}: need a finite number, {name} {valid}; got {value!r}"
                 )
             object.__setattr__(self, name, float(value))
+        child = self.child_iterations
+        if child is not None and (
+            isinstance(child, bool) or not isinstance(child, int | np.integer) or child < 1
+        ):
+            raise MultipreviewError(
+                f"GAConfig.child_iterations: expected None or an int >= 1, got {child!r}"
+            )
+        if not isinstance(self.fused, bool):
+            raise MultipreviewError(f"GAConfig.fused: expected true or false, got {self.fused!r}")
 
 
 class Peak(NamedTuple):
@@ -168,6 +190,9 @@ class GeneticAlgorithm:
         """
         self.config = config or GAConfig()
         self.field = field.with_iterations(self.config.ik_iterations)
+        cap = self.config.child_iterations
+        #: the field of a generation's new rows (the children's Newton cap)
+        self.child_field = self.field if cap is None else field.with_iterations(cap)
         self.chart = field.chart
         self.selection = selection or TournamentSelection(2)
         self.crossover = crossover or BlendCrossover()
@@ -180,15 +205,30 @@ class GeneticAlgorithm:
         self._winners: tuple[Population, NDArray[np.bool_]] | None = None
         self.evaluations = 0
         self.generations = 0
+        self._fused: bool | None = None
+
+    @property
+    def fused(self) -> bool:
+        """Whether generations and climbs run compiled (:func:`multipreview.ga.fused.eligible`)."""
+        if self._fused is None:
+            self._fused = fused.eligible(self)
+        return self._fused
 
     # -- fitness -------------------------------------------------------------------
 
     def fitness(
-        self, Z: NDArray[np.float64], Q0: NDArray[np.float64], target: HandTarget
+        self,
+        Z: NDArray[np.float64],
+        Q0: NDArray[np.float64],
+        target: HandTarget,
+        field: ChartField | None = None,
     ) -> Population:
-        """Chart solve from the warm starts ``Q0`` and S, for genes ``Z: (N, k)``."""
+        """Chart solve from the warm starts ``Q0`` and S, for genes ``Z: (N, k)``.
+
+        ``field`` defaults to :attr:`field` (the GA's Newton cap).
+        """
         Zc = np.ascontiguousarray(Z, dtype=float)
-        res = self.field.solve(Zc, target, Q0)
+        res = (field or self.field).solve(Zc, target, Q0)
         self.evaluations += Zc.shape[0]
         return Population(Zc, res.Q, res.S, res.status)
 
@@ -219,6 +259,7 @@ class GeneticAlgorithm:
         self.population = self.fitness(*self._random_genes(self.config.population), target)
 
     def _generation(self, target: HandTarget) -> None:
+        """One generation: children and immigrants solved and evaluated, then survivors."""
         P = self.population
         assert P is not None
         cfg = self.config
@@ -226,9 +267,28 @@ class GeneticAlgorithm:
         n_child = cfg.population - n_imm
         winners = self._winner_mask()
         shared = np.where(winners, P.S, np.where(np.isfinite(P.S), P.S - 1e6, -np.inf))
+        if self.fused:
+            children = Population(*fused.offspring(self, target, shared, n_child, n_imm))
+        else:
+            children = self._offspring(target, shared, n_child, n_imm)
+        pool = Population(
+            np.concatenate([P.Z, children.Z]),
+            np.concatenate([P.Q, children.Q]),
+            np.concatenate([P.S, children.S]),
+            np.concatenate([P.status, children.status]),
+        )
+        self.population = self._survivors(pool)
+        self.generations += 1
+
+    def _offspring(
+        self, target: HandTarget, shared: NDArray[np.float64], n_child: int, n_imm: int
+    ) -> Population:
+        """Children (selection, crossover, mutation) and immigrants, solved: the Python path."""
+        P = self.population
+        assert P is not None
         a = self.selection.select(shared, n_child, self.rng)
         b = self.selection.select(shared, n_child, self.rng)
-        far = np.max(np.abs(P.Z[a] - P.Z[b]), axis=1) > cfg.mating_radius
+        far = np.max(np.abs(P.Z[a] - P.Z[b]), axis=1) > self.config.mating_radius
         b[far] = a[far]  # mating restriction: no child between distant niches
         Zc = self.mutation.mutate(
             self.crossover.cross(P.Z[a], P.Z[b], self.rng), self.lower, self.upper, self.rng
@@ -238,15 +298,9 @@ class GeneticAlgorithm:
         if n_imm:
             Zi, Qi = self._random_genes(n_imm)
             Zc, warm = np.concatenate([Zc, Zi]), np.concatenate([warm, Qi])
-        children = self.fitness(Zc, warm, target)
-        pool = Population(
-            np.concatenate([P.Z, children.Z]),
-            np.concatenate([P.Q, children.Q]),
-            np.concatenate([P.S, children.S]),
-            np.concatenate([P.status, children.status]),
-        )
-        self.population = self._survivors(pool)
-        self.generations += 1
+        if self.child_field is self.field:  # a subclass's fitness may take three arguments
+            return self.fitness(Zc, warm, target)
+        return self.fitness(Zc, warm, target, self.child_field)
 
     def _survivors(self, pool: Population) -> Population:
         """Niche winners first (best first), then the rest by fitness, P in all."""
@@ -325,6 +379,10 @@ class GeneticAlgorithm:
         The clearing winners, less those on a better peak's hill: by the hill-valley
         test (Ursem 1999), a winner is dropped when S at 3 points on the segment to a
         better accepted peak nearby (within 3 niche radii) never falls below its own.
+        Candidates are taken best first against the peaks accepted so far; when a
+        candidate needs a test, the tests of it and of every later candidate against
+        the peaks accepted so far are evaluated in one field call (a field call per
+        accepted peak that has a later candidate nearby, not one per test).
 
         Args:
             max_peaks: at most this many.
@@ -339,23 +397,79 @@ class GeneticAlgorithm:
         P = self.population
         if P is None or self._target is None:
             return []
-        r = self.config.niche_radius
         winners = np.flatnonzero(self._winner_mask())
         cands = [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in winners]
         if polish:
             cands = [self._climb(p, self._target) for p in cands]
         cands.sort(key=lambda p: -p.S)
-        accepted: list[Peak] = []
-        for c in cands:
-            if len(accepted) >= max_peaks:
-                break
-            near = [a for a in accepted if np.max(np.abs(a.z - c.z)) < 3 * r]
-            if any(
-                np.max(np.abs(a.z - c.z)) < 1e-2 or (merge and self._same_hill(a, c)) for a in near
-            ):
+        accepted: list[int] = []
+        hill: dict[tuple[int, int], bool] = {}
+        j = 0
+        while j < len(cands) and len(accepted) < max_peaks:
+            decided = self._on_accepted_hill(cands, j, accepted, hill, merge)
+            if decided is None:  # tests against the accepted peaks are missing: one batch
+                stop = j + HILL_WINDOW * (max_peaks - len(accepted))
+                hill.update(self._hill_tests(cands, accepted, range(j, stop), hill))
                 continue
-            accepted.append(c)
-        return accepted
+            if not decided:
+                accepted.append(j)
+            j += 1
+        return [cands[i] for i in accepted]
+
+    def _on_accepted_hill(
+        self,
+        cands: list[Peak],
+        j: int,
+        accepted: list[int],
+        hill: dict[tuple[int, int], bool],
+        merge: bool,
+    ) -> bool | None:
+        """Whether ``cands[j]`` is on an accepted peak's hill (None: a needed test is missing).
+
+        True when an accepted peak within 3 niche radii is within 1e-2 rad, or passes
+        the hill-valley test with it (``hill[(i, j)]``).
+        """
+        r = self.config.niche_radius
+        missing = False
+        for i in accepted:
+            d = float(np.max(np.abs(cands[i].z - cands[j].z)))
+            if d >= 3 * r:
+                continue
+            if d < 1e-2 or hill.get((i, j), False):
+                return True
+            missing = missing or (merge and (i, j) not in hill)
+        return None if missing else False
+
+    def _hill_tests(
+        self,
+        cands: list[Peak],
+        accepted: list[int],
+        todo: range,
+        known: dict[tuple[int, int], bool],
+    ) -> dict[tuple[int, int], bool]:
+        """Hill-valley tests of the candidates ``todo`` against the accepted peaks, one field call.
+
+        ``(i, j)`` is True when S at 3 points of the segment from ``cands[j]`` to the
+        better ``cands[i]`` (warm-started from ``cands[j].q``) never falls below
+        ``cands[j].S``: they are on one hill. Only pairs within 3 niche radii and
+        1e-2 rad or more apart and not ``known`` are tested. Every such test is needed
+        by the sequential acceptance unless a candidate is dropped by another first.
+        """
+        r = self.config.niche_radius
+        pairs = [
+            (i, j)
+            for j in todo
+            if j < len(cands)
+            for i in accepted
+            if (i, j) not in known and 1e-2 <= np.max(np.abs(cands[i].z - cands[j].z)) < 3 * r
+        ]
+        assert self._target is not None and pairs
+        frac = np.array([0.25, 0.5, 0.75])[:, None]
+        Z = np.concatenate([cands[j].z + frac * (cands[i].z - cands[j].z) for i, j in pairs])
+        Q0 = np.repeat(np.array([cands[j].q for _, j in pairs]), 3, axis=0)
+        S = self.fitness(Z, np.ascontiguousarray(Q0), self._target).S.reshape(-1, 3)
+        # an infeasible gap (-inf) is a valley
+        return {p: bool(np.all(S[n] >= cands[p[1]].S)) for n, p in enumerate(pairs)}
 
     def _same_hill(self, better: Peak, worse: Peak) -> bool:
         """Hill-valley test between two peaks at the current target."""
@@ -390,6 +504,10 @@ class GeneticAlgorithm:
         on its inverse-kinematics branch.
         """
         h = self.config.niche_radius / 4 if h is None else h
+        if self.fused:
+            done = fused.climb(self, p, target, h)
+            if done is not None:
+                return done
         k = p.z.size
         dirs = np.vstack([np.eye(k), -np.eye(k)])
         while h >= 1e-3:
