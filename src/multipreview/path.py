@@ -129,8 +129,194 @@ class FunctionPath(HandPath):
         return np.asarray(R, dtype=float)
 
 
+@dataclass(frozen=True)
+class Segment:
+    """One piece of a :class:`SegmentPath`.
+
+    Attributes:
+        kind: ``"line"`` or ``"arc"``.
+        start: ``(3,)`` where the segment begins [m].
+        end: ``(3,)`` where it ends [m].
+        center: ``(3,)`` the arc's centre [m] (unused for a line).
+        axis: ``(3,)`` unit axis the arc turns about (right hand; unused for a line).
+        angle: the arc's signed angle [rad] (0 for a line).
+        length: the segment's length [m].
+    """
+
+    kind: str
+    start: NDArray[np.float64]
+    end: NDArray[np.float64]
+    center: NDArray[np.float64]
+    axis: NDArray[np.float64]
+    angle: float
+    length: float
+
+    def point(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Points at fractions ``u`` ``(T,)`` of the segment: ``(T, 3)`` [m]."""
+        if self.kind == "line":
+            return np.asarray(self.start + u[:, None] * (self.end - self.start))
+        r0 = self.start - self.center
+        a = self.angle * u[:, None]
+        k = self.axis
+        # Rodrigues' rotation of r0 about k by a (r0 is perpendicular to k)
+        return np.asarray(self.center + np.cos(a) * r0 + np.sin(a) * np.cross(k, r0))
+
+    def tangent(self, u: float) -> NDArray[np.float64]:
+        """d(point)/du at fraction u ``(3,)`` [m]."""
+        if self.kind == "line":
+            return np.asarray(self.end - self.start)
+        p = self.point(np.array([u]))[0]
+        return np.asarray(self.angle * np.cross(self.axis, p - self.center))
+
+
+def line_segment(start: ArrayLike, to: ArrayLike) -> Segment:
+    """A straight segment from ``start`` to ``to`` [m]."""
+    a, b = np.asarray(start, dtype=float), np.asarray(to, dtype=float)
+    z = np.zeros(3)
+    return Segment("line", a, b, z, z, 0.0, float(np.linalg.norm(b - a)))
+
+
+def arc_segment(
+    start: ArrayLike, center: ArrayLike, angle: float, axis: ArrayLike = (0.0, 0.0, 1.0)
+) -> Segment:
+    """A circular arc from ``start`` about ``center`` by ``angle`` [rad] around ``axis``.
+
+    Raises:
+        PathError: a zero axis or radius, or a start not in the arc's plane.
+    """
+    a, c = np.asarray(start, dtype=float), np.asarray(center, dtype=float)
+    k = np.asarray(axis, dtype=float)
+    if not np.linalg.norm(k) > 0:
+        raise PathError(f"arc axis must be non-zero, got {k.tolist()}")
+    k = k / np.linalg.norm(k)
+    r0 = a - c
+    radius = float(np.linalg.norm(r0))
+    if not radius > 1e-9:
+        raise PathError(f"arc centre {c.tolist()} is the arc's start: radius 0")
+    if abs(float(r0 @ k)) > 1e-9 * max(1.0, radius):
+        raise PathError(
+            f"arc start {a.tolist()} is not in the plane through centre {c.tolist()} "
+            f"normal to axis {k.tolist()} (offset {float(r0 @ k):.3g} m along the axis)"
+        )
+    seg = Segment("arc", a, a, c, k, float(angle), abs(float(angle)) * radius)
+    end = seg.point(np.array([1.0]))[0]
+    return Segment("arc", a, end, c, k, float(angle), seg.length)
+
+
+class SegmentPath(HandPath):
+    """Line and arc segments, one after the other, travelled at constant speed.
+
+    The hand orientation is constant (the tool normal to a flat face). Between
+    segments the position is continuous; the velocity may turn at a corner.
+
+    Attributes:
+        segments: the pieces, each starting where the previous ends.
+        duration: [s].
+        rotation: ``(3, 3)`` hand orientation.
+        speed: path length / duration [m/s].
+    """
+
+    def __init__(self, segments: tuple[Segment, ...], duration: float, rotation: ArrayLike) -> None:
+        """Args: segments: at least one, of non-zero total length; duration [s]; rotation.
+
+        Raises:
+            PathError: no segments, zero length, a gap between segments, or duration <= 0.
+        """
+        if not segments:
+            raise PathError("a segment path needs at least one segment")
+        for i in range(1, len(segments)):
+            gap = float(np.linalg.norm(segments[i].start - segments[i - 1].end))
+            if gap > 1e-9:
+                raise PathError(f"segment {i} starts {gap:.3g} m away from the end of {i - 1}")
+        lengths = np.array([s.length for s in segments])
+        if not lengths.sum() > 0 or not duration > 0:
+            raise PathError(
+                f"need total length > 0 and duration > 0, got {lengths.sum()} m, {duration} s"
+            )
+        self.segments = tuple(segments)
+        self.duration = float(duration)
+        self.rotation = np.asarray(rotation, dtype=float)
+        self.speed = float(lengths.sum() / duration)
+        self._bounds = np.concatenate([[0.0], np.cumsum(lengths)])
+
+    def _locate(self, t: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+        """Segment index and fraction in it at times ``t`` ``(T,)``."""
+        s = np.clip(t, 0.0, self.duration) * self.speed
+        i = np.clip(np.searchsorted(self._bounds, s, side="right") - 1, 0, len(self.segments) - 1)
+        length = np.maximum(self._bounds[i + 1] - self._bounds[i], 1e-300)
+        return i, np.clip((s - self._bounds[i]) / length, 0.0, 1.0)
+
+    def position(self, t: ArrayLike) -> NDArray[np.float64]:
+        """Hand position at t [s]: ``(3,)`` or ``(T, 3)``; held at the end after ``duration``."""
+        tt = np.asarray(t, dtype=float)
+        flat = np.atleast_1d(tt)
+        idx, u = self._locate(flat)
+        out = np.empty((flat.size, 3))
+        for k in np.unique(idx):
+            sel = idx == k
+            out[sel] = self.segments[int(k)].point(u[sel])
+        return out[0] if tt.ndim == 0 else out
+
+    def rotation_at(self, t: float) -> NDArray[np.float64]:
+        """The constant hand orientation."""
+        return self.rotation
+
+    def velocity_at(self, t: float) -> NDArray[np.float64]:
+        """Hand velocity at t [m/s] (the tangent at constant speed; zero after the end)."""
+        if not 0.0 <= t < self.duration:
+            return np.zeros(3)
+        idx, u = self._locate(np.array([float(t)]))
+        seg = self.segments[int(idx[0])]
+        return np.asarray(seg.tangent(float(u[0])) * (self.speed / seg.length))
+
+
 #: Keys of a scenario's ``[path]`` table for a straight line.
 LINE_KEYS = ("start", "velocity", "duration", "rpy")
+#: Keys of a ``[path]`` table made of segments, and of each kind of segment.
+SEGMENT_PATH_KEYS = ("start", "segments", "duration", "rpy")
+SEGMENT_KEYS = {"line": ("type", "to"), "arc": ("type", "center", "angle_deg", "axis")}
+
+
+def _parse_segment(item: Any, start: NDArray[np.float64], where: str) -> Segment:
+    """One ``segments[i]`` table, beginning at ``start``."""
+    if not isinstance(item, dict) or "type" not in item:
+        raise PathError(f"{where}: expected a table with a 'type' ('line' or 'arc'), got {item!r}")
+    kind = item["type"]
+    if kind not in SEGMENT_KEYS:
+        raise PathError(f"{where}.type: unknown segment {kind!r}; types are: 'arc', 'line'")
+    t = check_keys(item, SEGMENT_KEYS[kind], where, PathError)
+    need = ("to",) if kind == "line" else ("center", "angle_deg")
+    for key in need:
+        if key not in t:
+            raise PathError(f"{where}: missing key {key!r} for a {kind}")
+    if kind == "line":
+        return line_segment(start, vector(t["to"], 3, f"{where}.to", PathError))
+    angle = number(t["angle_deg"], f"{where}.angle_deg", PathError)
+    if angle == 0:
+        raise PathError(f"{where}.angle_deg: must be non-zero [deg], got {angle}")
+    axis = vector(t.get("axis", [0.0, 0.0, 1.0]), 3, f"{where}.axis", PathError)
+    center = vector(t["center"], 3, f"{where}.center", PathError)
+    try:
+        return arc_segment(start, center, np.radians(angle), axis)
+    except PathError as exc:
+        raise PathError(f"{where}: {exc}") from exc
+
+
+def _parse_segment_path(t: dict[str, Any], where: str, duration: float) -> SegmentPath:
+    start = vector(t["start"], 3, f"{where}.start", PathError)
+    raw = t["segments"]
+    if not isinstance(raw, list) or not raw:
+        raise PathError(f"{where}.segments: expected a non-empty array of tables, got {raw!r}")
+    segments = []
+    for i, item in enumerate(raw):
+        seg = _parse_segment(item, start, f"{where}.segments[{i}]")
+        segments.append(seg)
+        start = seg.end
+    rpy = vector(t.get("rpy", [0.0, 0.0, 0.0]), 3, f"{where}.rpy", PathError)
+    try:
+        return SegmentPath(tuple(segments), duration, pin.rpy.rpyToMatrix(*rpy))
+    except PathError as exc:
+        raise PathError(f"{where}: {exc}") from exc
 
 
 def parse_path(table: Mapping[str, Any], where: str) -> HandPath:
@@ -139,6 +325,17 @@ def parse_path(table: Mapping[str, Any], where: str) -> HandPath:
     A straight line: ``start`` [m], ``velocity`` [m/s], ``duration`` [s] and an
     optional constant ``rpy`` [rad] (roll, pitch, yaw of the hand).
 
+    Segments (a :class:`SegmentPath`, travelled at constant speed over ``duration``)::
+
+        start = [0.5, 0.0, 0.3]                 # [m]
+        duration = 6.0                          # [s]
+        rpy = [3.14159, 0.0, 0.0]               # constant hand orientation [rad]
+        segments = [
+            { type = "line", to = [0.5, 0.1, 0.3] },                          # [m]
+            { type = "arc", center = [0.4, 0.1, 0.3], angle_deg = 90.0,       # [m], [deg]
+              axis = [0.0, 0.0, 1.0] },         # optional, default +z (right hand)
+        ]
+
     Args:
         table: the parsed ``[path]`` table.
         where: ``"file: [path]"`` for messages.
@@ -146,13 +343,16 @@ def parse_path(table: Mapping[str, Any], where: str) -> HandPath:
     Raises:
         PathError: a missing, unknown or invalid key (the message names it).
     """
-    t = check_keys(table, LINE_KEYS, where, PathError)
-    for key in ("start", "velocity", "duration"):
+    segmented = isinstance(table, dict) and "segments" in table
+    t = check_keys(table, SEGMENT_PATH_KEYS if segmented else LINE_KEYS, where, PathError)
+    for key in ("start", "segments" if segmented else "velocity", "duration"):
         if key not in t:
             raise PathError(f"{where}: missing key {key!r}")
     duration = number(t["duration"], f"{where}.duration", PathError)
     if not duration > 0:
         raise PathError(f"{where}.duration: must be > 0 [s], got {duration}")
+    if segmented:
+        return _parse_segment_path(t, where, duration)
     rpy = vector(t.get("rpy", [0.0, 0.0, 0.0]), 3, f"{where}.rpy", PathError)
     return LinePath(
         vector(t["start"], 3, f"{where}.start", PathError),
