@@ -61,7 +61,6 @@ from typing import Any, NamedTuple
 
 import coal
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
 from multipreview.chart import solve_task, task_residual_jacobian
@@ -502,6 +501,28 @@ class GenerationReport:
         }
 
 
+def _draw_scene(
+    prof: RobotProfile,
+    robot: Robot,
+    task: TaskSpace,
+    seed: int,
+    index: int,
+    max_attempts: int,
+    rejected: Counter[str],
+) -> tuple[Candidate, int]:
+    """Scene ``index``: candidates from ``default_rng([seed, index])`` until one passes."""
+    rng = np.random.default_rng([seed, index])
+    for attempt in range(1, max_attempts + 1):
+        try:
+            return draw_candidate(prof, robot, task, rng), attempt
+        except Rejected as exc:
+            rejected[exc.reason] += 1
+    raise SuiteError(
+        f"{prof.name} scene {index}: no candidate passed in {max_attempts} attempts "
+        f"(rejections so far: {dict(rejected)})"
+    )
+
+
 def generate_suite(
     prof: RobotProfile, n: int, seed: int, out: Path, max_attempts: int = 200
 ) -> GenerationReport:
@@ -521,18 +542,7 @@ def generate_suite(
     rejected: Counter[str] = Counter({r: 0 for r in REJECTION_REASONS})
     files, attempts = [], []
     for i in range(n):
-        rng = np.random.default_rng([seed, i])
-        for attempt in range(1, max_attempts + 1):
-            try:
-                cand = draw_candidate(prof, robot, task, rng)
-                break
-            except Rejected as exc:
-                rejected[exc.reason] += 1
-        else:
-            raise SuiteError(
-                f"{prof.name} scene {i}: no candidate passed in {max_attempts} attempts "
-                f"(rejections so far: {dict(rejected)})"
-            )
+        cand, attempt = _draw_scene(prof, robot, task, seed, i, max_attempts, rejected)
         name = f"{prof.name}-s{seed}-{i:03d}"
         params = {"robot": prof.name, "seed": seed, "index": i, "attempt": attempt,
                   "generator_version": GENERATOR_VERSION}  # fmt: skip
