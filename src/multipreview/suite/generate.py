@@ -44,7 +44,8 @@ A candidate is rejected (reasons, in the order checked):
   or q(0) is not found from 30 random starts;
 - ``chart``: the redundant joints do not parametrise the self-motion there
   (the task Jacobian with respect to the other joints is rank-deficient or has a
-  condition number above 1e4 at a path point);
+  condition number above 1e3 at a path point, or the chart fails to solve a grid
+  neighbour of q(0), 2 deg away);
 - ``target_on_base``: the target comes within 0.15 m of the base axis;
 - ``obstacle_on_path``: an obstacle comes within 0.05 m of the hand path;
 - ``start_collision``: q(0) has S <= 0 (a link within reach of the scene).
@@ -63,9 +64,10 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.chart import solve_task, task_residual_jacobian
+from multipreview.chart import FastChart, RedundancyChart, solve_task, task_residual_jacobian
 from multipreview.errors import MultipreviewError, choices
 from multipreview.evaluator import make_evaluator
+from multipreview.fastkin import CONVERGED
 from multipreview.kinematics import Configuration, TaskSpace
 from multipreview.path import HandPath, parse_path
 from multipreview.robot import Robot, load_robot
@@ -323,7 +325,12 @@ def _check_chart(
     robot: Robot, task: TaskSpace, redundant: tuple[str, str], path: HandPath,
     Q: NDArray[np.float64],
 ) -> None:  # fmt: skip
-    """The m x m task Jacobian w.r.t. the non-redundant joints is regular along the path.
+    """The redundant joints parametrise the self-motion along the path.
+
+    The m x m task Jacobian with respect to the other joints must be regular
+    (condition number <= 1e3) at every path point, and at t = 0 the chart must
+    solve the four grid neighbours of q(0), 2 deg away in each redundant joint, as
+    the global reference's map does.
 
     Raises:
         Rejected: ``chart``.
@@ -333,8 +340,14 @@ def _check_chart(
     for t, q in zip(times, Q, strict=True):
         J = task_residual_jacobian(Configuration(robot, q), task, path.target(float(t)))
         s = np.linalg.svd(J[:, free], compute_uv=False)
-        if not s[-1] > 0 or s[0] / s[-1] > 1e4:
+        if not s[-1] > 0 or s[0] / s[-1] > 1e3:
             raise Rejected("chart")
+    chart = FastChart(RedundancyChart(robot, task, redundant, home=Q[0]))
+    red = chart.chart.redundant_index
+    Z = Q[0][red] + np.radians(2.0) * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])
+    _, status, _ = chart.solve_raw(Z, path.target(0.0), np.repeat(Q[:1], 4, axis=0))
+    if np.any(status != CONVERGED):
+        raise Rejected("chart")
 
 
 def _clear_of_path(scene: Scene, path: HandPath, clearance: float = 0.05) -> bool:
