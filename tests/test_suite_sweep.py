@@ -1,0 +1,89 @@
+"""Sweeps: the pool and a Dask LocalCluster give the same results; resume; failing runs."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from multipreview.suite.generate import PROFILES, generate_suite
+from multipreview.suite.sweep import COLUMNS, TIMING_COLUMNS, read_results, run_sweep
+
+CONTROLLERS = ["NoPreview", "SinglePreview"]
+
+
+@pytest.fixture(scope="module")
+def scenes(tmp_path_factory) -> list[str]:
+    out = tmp_path_factory.mktemp("planar4")
+    report = generate_suite(PROFILES["planar4"], 3, 7, out)
+    # a label beside one scene: the sweep copies it into the rows
+    (out / "planar4-s7-000.label.json").write_text(json.dumps({"label": "feasible"}))
+    return [str(f) for f in report.files]
+
+
+def _strip(rows):
+    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def pool_rows(scenes, tmp_path_factory):
+    out = tmp_path_factory.mktemp("pool")
+    res = run_sweep(scenes, CONTROLLERS, out, seeds=[0], workers=2, duration=1.0)
+    assert (res.ran, res.skipped, res.failed) == (6, 0, 0)
+    return read_results(out / "results.csv")
+
+
+def test_pool_rows_are_sorted_and_complete(pool_rows):
+    keys = [(r["scenario"], r["controller"], r["seed"]) for r in pool_rows]
+    assert keys == sorted(keys) and len(keys) == 6
+    assert all(r["robot"] == "planar4" and r["error"] == "" for r in pool_rows)
+    assert {r["feasible"] for r in pool_rows if r["scenario"] == "planar4-s7-000"} == {"feasible"}
+    assert {r["feasible"] for r in pool_rows if r["scenario"] != "planar4-s7-000"} == {""}
+    assert all(float(r["end_time_s"]) <= 1.0 + 1e-9 for r in pool_rows)
+
+
+def test_dask_local_cluster_gives_the_same_results(scenes, pool_rows, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        res = run_sweep(
+            scenes, CONTROLLERS, tmp_path, seeds=[0], scheduler=cluster.scheduler_address,
+            duration=1.0,
+        )  # fmt: skip
+    assert res.ran == 6
+    assert _strip(read_results(tmp_path / "results.csv")) == _strip(pool_rows)
+
+
+def test_resume_runs_only_what_is_missing(scenes, pool_rows, tmp_path):
+    path = tmp_path / "results.csv"
+    with path.open("w", newline="") as fh:  # as a sweep killed after 4 runs leaves it
+        w = csv.DictWriter(fh, COLUMNS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(pool_rows[:2] + pool_rows[3:5])
+    res = run_sweep(scenes, CONTROLLERS, tmp_path, seeds=[0], workers=1, duration=1.0)
+    assert (res.ran, res.skipped) == (2, 4)
+    rows = read_results(path)
+    assert _strip(rows) == _strip(pool_rows)
+    assert rows[0]["wall_s"] == pool_rows[0]["wall_s"]  # kept, not redone
+    again = run_sweep(scenes, CONTROLLERS, tmp_path, seeds=[0], workers=1, duration=1.0)
+    assert (again.ran, again.skipped) == (0, 6)
+
+
+def test_a_failing_run_is_a_row_with_its_error(scenes, tmp_path):
+    good = Path(scenes[0])
+    bad = tmp_path / "broken.toml"  # its scene has an unknown shape: loading it raises
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "scenes" / "broken.toml").write_text(
+        'safety_distance = 0.08\n[[shapes]]\nname = "x"\ntype = "torus"\n'
+    )
+    text = good.read_text().replace(f'"scenes/{good.stem}.toml"', '"scenes/broken.toml"')
+    bad.write_text(text)
+    res = run_sweep([str(bad), str(good)], ["NoPreview"], tmp_path / "out", workers=1,
+                    duration=0.5)  # fmt: skip
+    assert (res.ran, res.failed) == (2, 1)
+    rows = {r["scenario"]: r for r in read_results(tmp_path / "out" / "results.csv")}
+    assert "ScenarioError" in rows["broken"]["error"] and "torus" in rows["broken"]["error"]
+    assert rows[good.stem]["error"] == "" and rows[good.stem]["completed"] == "True"
