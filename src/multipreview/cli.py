@@ -383,6 +383,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--screenshot", help="with --html: also render it to this PNG (headless Chromium)"
     )
     p.set_defaults(func=_cmd_view)
+    from multipreview.suite.cli import add_suite_commands
+
+    add_suite_commands(sub)  # suite generate / suite label, sweep, report
     return parser
 
 

@@ -83,7 +83,8 @@ def _wait(proc: Any, queue: Any, deadline: float) -> tuple[str, str]:
 
     while time.perf_counter() < deadline:
         try:
-            return tuple(queue.get(timeout=0.2))  # type: ignore[return-value]
+            label, reason = queue.get(timeout=0.2)
+            return str(label), str(reason)
         except queues.Empty:
             if not proc.is_alive() and queue.empty():
                 return "error", f"the planning process exited with code {proc.exitcode}"
@@ -143,7 +144,7 @@ def read_label(scenario_file: str | Path) -> LabelName | None:
         raise SuiteError(f"{path}: not a label file: {exc}") from exc
     if label not in LABELS:
         raise SuiteError(f"{path}: label {label!r} is not one of {LABELS}")
-    return label  # type: ignore[no-any-return]
+    return label
 
 
 def label_suite(

@@ -235,15 +235,15 @@ def _draw_planar(rng: np.random.Generator) -> tuple[dict[str, Any], dict[str, An
         mid = 0.5 * (p + end)
         n = n if n @ mid > 0 else -n  # the box lies behind the face, away from the base
         centre = mid + 0.5 * depth * n
-        target = {"type": "box", "size": _rv([L + 0.1, depth, 0.2]), "xyz": _rv(centre),
-                  "rpy": [0.0, 0.0, _r(h)]}  # fmt: skip
+        target: dict[str, Any] = {"type": "box", "size": _rv([L + 0.1, depth, 0.2]),
+                                  "xyz": _rv(centre), "rpy": [0.0, 0.0, _r(h)]}  # fmt: skip
         seg: dict[str, Any] = {"type": "line", "to": end.tolist()}
         length = float(np.linalg.norm(end - p))
     else:
         rho = rng.uniform(0.1, 0.3)
         c = np.array(_rv(p + rho * _planar_dir(phi + math.radians(rng.uniform(-60, 60)))))
         ang = rng.uniform(40.0, 120.0) * rng.choice([-1.0, 1.0])
-        target = {"type": "cylinder", "radius": _r(np.linalg.norm(p - c)), "length": 0.2,
+        target = {"type": "cylinder", "radius": _r(float(np.linalg.norm(p - c))), "length": 0.2,
                   "xyz": _rv(c)}  # fmt: skip
         seg = {"type": "arc", "center": c.tolist(), "angle_deg": _r(ang)}
         length = math.radians(abs(ang)) * float(np.linalg.norm(p - c))

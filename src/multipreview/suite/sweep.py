@@ -12,6 +12,7 @@ Only :func:`run_one` touches the simulation API.
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 import time
@@ -161,6 +162,28 @@ def write_results(path: Path, rows: Iterable[dict[str, Any]]) -> None:
     os.replace(tmp, path)
 
 
+def _record_inputs(
+    out: Path,
+    files: Sequence[str],
+    controllers: Sequence[str],
+    seeds: Sequence[int],
+    duration: float | None,
+) -> None:
+    """Add this sweep's inputs to ``out/sweep.json`` (read by the report)."""
+    path = out / "sweep.json"
+    doc: dict[str, Any] = json.loads(path.read_text()) if path.is_file() else {}
+    for key, new in (("scenarios", files), ("controllers", controllers), ("seeds", seeds)):
+        doc[key] = sorted(set(doc.get(key, [])) | set(new))
+    doc["duration_s"] = duration
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def sweep_inputs(out: Path) -> dict[str, Any]:
+    """The inputs recorded in ``out/sweep.json`` (empty if none)."""
+    path = out / "sweep.json"
+    return dict(json.loads(path.read_text())) if path.is_file() else {}
+
+
 @dataclass(frozen=True)
 class SweepResult:
     """What :func:`run_sweep` did.
@@ -256,6 +279,7 @@ def run_sweep(
     if retry_errors:
         rows = {k: r for k, r in rows.items() if not r["error"]}
     todo = [j for j in jobs if j.key not in rows]
+    _record_inputs(out, files, controllers, seeds, duration)
     labels = {f: read_label(f) if Path(f).is_file() else None for f in files}
     if scheduler:
         stream = _on_dask(todo, duration, scheduler)

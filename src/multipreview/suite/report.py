@@ -1,0 +1,236 @@
+"""The sweep report: completion rates with Wilson intervals, S distributions, paired comparisons.
+
+``OUT/report.json``, ``OUT/report.md`` and ``OUT/mean_S_full_ROBOT.png`` from
+``OUT/results.csv``. Completion rates count runs on scenes labelled ``feasible``
+only; ``mean_S_full`` is averaged over every run without an error. Paired comparisons
+take the runs of two controllers on the same scenario and seed: on completion (feasible
+scenes), a win is completing where the other does not; on ``mean_S_full``, a
+difference within 1e-9 is a tie. Generation reports (``generation.json``) found beside
+the scenarios (``OUT/sweep.json`` lists them) are summarised with their rejection
+counts, and each scenario's feasibility label with its reason.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from multipreview.suite import SuiteError
+from multipreview.suite.feasibility import label_path
+from multipreview.suite.sweep import read_results, sweep_inputs
+
+PAIRS = (("MultiPreview", "SinglePreview"), ("MultiPreview", "NoPreview"))
+
+
+class Interval(NamedTuple):
+    """A proportion's confidence interval.
+
+    Attributes:
+        low: lower bound.
+        high: upper bound.
+    """
+
+    low: float
+    high: float
+
+
+def wilson(successes: int, n: int, z: float = 1.959963984540054) -> Interval:
+    """Wilson score interval of ``successes`` in ``n`` (95 % by default); (nan, nan) for n = 0."""
+    if n == 0:
+        return Interval(float("nan"), float("nan"))
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return Interval(max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _float(text: str) -> float:
+    return float(text) if text not in ("", None) else float("nan")
+
+
+def controller_stats(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
+    """Runs, feasible runs, completed (of the feasible), rate, Wilson 95 %, mean of mean_S_full."""
+    feasible = [r for r in rows if r["feasible"] == "feasible"]
+    done = sum(r["completed"] == "True" for r in feasible)
+    ci = wilson(done, len(feasible))
+    s = [_float(r["mean_S_full"]) for r in rows if not r["error"]]
+    s = [x for x in s if math.isfinite(x)]
+    return {
+        "runs": len(rows),
+        "feasible_runs": len(feasible),
+        "completed": done,
+        "completion_rate": done / len(feasible) if feasible else None,
+        "ci_low": None if math.isnan(ci.low) else ci.low,
+        "ci_high": None if math.isnan(ci.high) else ci.high,
+        "mean_S_full": sum(s) / len(s) if s else None,
+        "errors": sum(bool(r["error"]) for r in rows),
+    }
+
+
+def paired(rows: Sequence[dict[str, str]], a: str, b: str) -> dict[str, Any]:
+    """Wins, ties and losses of ``a`` against ``b`` on the same scenario and seed."""
+    by = {(r["scenario"], r["seed"], r["controller"]): r for r in rows if not r["error"]}
+    keys = sorted({(s, seed) for s, seed, c in by if c == a} & {(s, seed) for s, seed, c in by
+                                                                 if c == b})  # fmt: skip
+    comp, score = (
+        Counter({"wins": 0, "ties": 0, "losses": 0}),
+        Counter({"wins": 0, "ties": 0, "losses": 0}),
+    )
+    for k in keys:
+        ra, rb = by[(*k, a)], by[(*k, b)]
+        if ra["feasible"] == "feasible":
+            ca, cb = ra["completed"] == "True", rb["completed"] == "True"
+            comp["wins" if ca > cb else "losses" if ca < cb else "ties"] += 1
+        d = _float(ra["mean_S_full"]) - _float(rb["mean_S_full"])
+        if math.isfinite(d):
+            score["wins" if d > 1e-9 else "losses" if d < -1e-9 else "ties"] += 1
+    return {"pairs": len(keys), "completion": dict(comp), "mean_S_full": dict(score)}
+
+
+def generation_summaries(scenario_files: Sequence[str]) -> dict[str, Any]:
+    """``generation.json`` (rejection counts) of each folder holding a swept scenario."""
+    out: dict[str, Any] = {}
+    for folder in sorted({str(Path(f).parent) for f in scenario_files}):
+        gen = Path(folder) / "generation.json"
+        if gen.is_file():
+            doc = json.loads(gen.read_text())
+            keys = ("robot", "seed", "candidates", "rejected")
+            out[folder] = {k: doc.get(k) for k in keys} | {"scenes": len(doc.get("scenes", []))}
+    return out
+
+
+def label_reasons(scenario_files: Sequence[str]) -> dict[str, dict[str, str]]:
+    """Each labelled scenario's label and reason, by scenario name."""
+    out = {}
+    for f in sorted(scenario_files):
+        path = label_path(f)
+        if path.is_file():
+            doc = json.loads(path.read_text())
+            out[Path(f).stem] = {"label": doc.get("label", ""), "reason": doc.get("reason", "")}
+    return out
+
+
+def build_report(out: Path) -> dict[str, Any]:
+    """The ``report.json`` document of ``out/results.csv``.
+
+    Raises:
+        SuiteError: no results.
+    """
+    rows = read_results(out / "results.csv")
+    if not rows:
+        raise SuiteError(f"{out / 'results.csv'}: no results to report (run a sweep first)")
+    files = sweep_inputs(out).get("scenarios", [])
+    names = sorted({r["controller"] for r in rows})
+    robots = sorted({r["robot"] or "(not loaded)" for r in rows})
+    by_scene = {r["scenario"]: r["feasible"] or "unlabelled" for r in rows}
+    doc: dict[str, Any] = {
+        "runs": len(rows),
+        "scenarios": len(by_scene),
+        "labels": dict(sorted(Counter(by_scene.values()).items())),
+        "controllers": {c: controller_stats([r for r in rows if r["controller"] == c])
+                        for c in names},
+        "by_robot": {
+            rb: {c: controller_stats([r for r in rows if r["controller"] == c
+                                      and (r["robot"] or "(not loaded)") == rb])
+                 for c in names}
+            for rb in robots
+        },
+        "paired": {f"{a} vs {b}": paired(rows, a, b) for a, b in PAIRS
+                   if a in names and b in names},
+        "generation": generation_summaries(files),
+        "label_reasons": label_reasons(files),
+    }  # fmt: skip
+    return doc
+
+
+def _fmt(x: Any, spec: str = ".3f") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def report_markdown(doc: dict[str, Any], figures: Sequence[str]) -> str:
+    """``report.md``: per robot and controller, paired comparisons, labels, generation."""
+    labels = ", ".join(f"{k} {v}" for k, v in doc["labels"].items())
+    lines = [
+        "# Sweep report",
+        "",
+        f"{doc['runs']} runs on {doc['scenarios']} scenarios; feasibility labels: {labels}",
+        "",
+        "Completion counts runs on `feasible` scenes only (Wilson 95 % interval).",
+        "",
+        "| robot | controller | runs | feasible runs | completed | completion rate "
+        "| 95 % CI | mean S (full) | errors |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for robot, ctrls in doc["by_robot"].items():
+        for name, s in ctrls.items():
+            lines.append(
+                f"| {robot} | {name} | {s['runs']} | {s['feasible_runs']} | {s['completed']} | "
+                f"{_fmt(s['completion_rate'])} | [{_fmt(s['ci_low'])}, {_fmt(s['ci_high'])}] | "
+                f"{_fmt(s['mean_S_full'], '.4f')} | {s['errors']} |"
+            )
+    if doc["paired"]:
+        lines += [
+            "",
+            "## Paired comparisons (same scenario and seed): wins / ties / losses",
+            "",
+            "| pair | pairs | completion (feasible) | mean S (full) |",
+            "|---|---|---|---|",
+        ]
+        for pair, p in doc["paired"].items():
+            c, s = p["completion"], p["mean_S_full"]
+            lines.append(
+                f"| {pair} | {p['pairs']} | {c['wins']} / {c['ties']} / {c['losses']} | "
+                f"{s['wins']} / {s['ties']} / {s['losses']} |"
+            )
+    if doc["generation"]:
+        lines += ["", "## Generated scenes: candidates rejected, by reason", ""]
+        for folder, g in doc["generation"].items():
+            rej = ", ".join(f"{k} {v}" for k, v in (g["rejected"] or {}).items())
+            lines.append(f"- `{folder}` ({g['robot']}, seed {g['seed']}): {g['scenes']} scenes "
+                         f"from {g['candidates']} candidates; rejected: {rej}")  # fmt: skip
+    if doc["label_reasons"]:
+        lines += ["", "## Feasibility labels (global reference)", "",
+                  "| scenario | label | reason |", "|---|---|---|"]  # fmt: skip
+        for name, lab in doc["label_reasons"].items():
+            lines.append(f"| {name} | {lab['label']} | {lab['reason']} |")
+    lines += ["", *(f"![{f}]({f})" for f in figures)]
+    return "\n".join(lines) + "\n"
+
+
+def box_plots(out: Path) -> list[str]:
+    """``mean_S_full_ROBOT.png``: mean_S_full per controller (runs without an error)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in read_results(out / "results.csv") if not r["error"]]
+    names = []
+    for robot in sorted({r["robot"] for r in rows}):
+        ctrls = sorted({r["controller"] for r in rows if r["robot"] == robot})
+        data = [[_float(r["mean_S_full"]) for r in rows
+                 if r["robot"] == robot and r["controller"] == c] for c in ctrls]  # fmt: skip
+        fig, ax = plt.subplots(figsize=(1.6 + 1.4 * len(ctrls), 3.6))
+        ax.boxplot(data, tick_labels=ctrls)
+        ax.set_ylabel("mean S over the whole path (0 after an early end)")
+        ax.set_title(f"{robot}: {len(data[0]) if data else 0} runs per controller")
+        fig.tight_layout()
+        name = f"mean_S_full_{robot}.png"
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        names.append(name)
+    return names
+
+
+def write_report(out: Path) -> dict[str, Any]:
+    """Write ``report.json``, ``report.md`` and the box plots into ``out``; return the doc."""
+    doc = build_report(out)
+    figures = box_plots(out)
+    (out / "report.json").write_text(json.dumps(doc, indent=2) + "\n")
+    (out / "report.md").write_text(report_markdown(doc, figures))
+    return doc
