@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test lint typecheck pytest clean urdf figures
+.PHONY: demo test lint typecheck pytest clean urdf figures suite
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -14,7 +14,7 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 	touch $@
 
 $(VENV)/.installed-dev: $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,cluster]'
 	touch $@ $(VENV)/.installed
 
 # The paper's comparison on the PA10 (Sec. 6): four controllers, figures, summary.
@@ -47,3 +47,20 @@ figures: $(VENV)/.installed
 	$(BIN)/multipreview compare planar4 --out docs/planar4 --quiet --no-maps
 	$(BIN)/multipreview map pa10-paper --t 0,9 --out docs/maps
 	$(BIN)/multipreview view docs/pa10-paper/runs/MultiPreview.npz --html docs/pa10-paper/replay.html --screenshot docs/pa10-paper/replay.png
+
+# The shipped scenario suite (suites/): generate the scenes if missing (fixed seeds), label
+# the unlabelled ones with the global reference, sweep three controllers on a local pool
+# (resumable: run it again after an interruption) and write out/suite/report.md.
+SUITE_ROBOTS ?= pa10 planar4 panda
+SUITE_N ?= 30
+SUITE_OUT ?= out/suite
+SUITE_CONTROLLERS ?= NoPreview,SinglePreview,MultiPreview
+SUITE_SCENES = $(addprefix suites/generated/,$(SUITE_ROBOTS)) suites/designed/list.txt
+suite: $(VENV)/.installed-dev
+	for r in $(SUITE_ROBOTS); do test -f suites/generated/$$r/generation.json || \
+		$(BIN)/multipreview suite generate --robot $$r --n $(SUITE_N) --seed 0 \
+		--out suites/generated/$$r || exit 1; done
+	$(BIN)/multipreview suite label $(SUITE_SCENES) --timeout 300
+	$(BIN)/multipreview sweep $(SUITE_SCENES) --controllers $(SUITE_CONTROLLERS) \
+		--seeds 0 --out $(SUITE_OUT)
+	$(BIN)/multipreview report $(SUITE_OUT)

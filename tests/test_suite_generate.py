@@ -66,7 +66,23 @@ def test_planar_and_urdf_profiles(tmp_path):
         profile_for("my_arm.urdf")
     with pytest.raises(SuiteError, match="robots are: 'pa10', 'planar4', 'panda'"):
         profile_for("ur99")
-    assert profile_for("x.urdf", ("a", "b")).redundant == ("a", "b")
+    prof = profile_for("x.urdf", ("a", "b"), "x y", (0.5, 0.9))
+    assert (prof.redundant, prof.planar, prof.radius) == (("a", "b"), True, (0.5, 0.9))
+    assert profile_for("pa10", axes="x y z wx wy").axes == "x y z wx wy"
+
+
+def test_generate_command_on_a_urdf_file(tmp_path, capsys):
+    from multipreview.cli import main
+    from multipreview.robot import data_dir
+
+    urdf = str(data_dir("urdf") / "pa10.urdf")
+    argv = ["suite", "generate", "--robot", urdf, "--redundant", "S1,S2", "--n", "1",
+            "--seed", "2", "--out", str(tmp_path), "--radius", "0.4,0.6"]  # fmt: skip
+    assert main(argv) == 0
+    assert "pa10: 1 scenarios from" in capsys.readouterr().out
+    scen = load_scenario(tmp_path / "pa10-s2-000.toml")
+    assert scen.robot.nq == 7 and scen.redundant == ("S1", "S2")
+    assert main(argv[:3] + ["ur99"] + argv[4:]) == 2
 
 
 def test_labels_are_stored_beside_the_scene(tmp_path):

@@ -34,6 +34,16 @@ def _pair(text: str) -> tuple[str, str]:
     return names[0], names[1]
 
 
+def _range(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in _names(text))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected lo,hi [m], got {text!r}") from exc
+    if not lo <= hi:
+        raise argparse.ArgumentTypeError(f"expected lo <= hi, got {text!r}")
+    return lo, hi
+
+
 def expand_scenarios(specs: list[str]) -> list[str]:
     """Scenario files from the arguments: files, folders (their ``*.toml``) and ``.txt`` lists.
 
@@ -69,7 +79,7 @@ def expand_scenarios(specs: list[str]) -> list[str]:
 def _cmd_generate(args: argparse.Namespace) -> int:
     from multipreview.suite.generate import check_written, generate_suite, profile_for
 
-    prof = profile_for(args.robot, args.redundant, args.task)
+    prof = profile_for(args.robot, args.redundant, args.task, args.radius, args.height)
     t0 = time.perf_counter()
     rep = generate_suite(prof, args.n, args.seed, Path(args.out), args.max_attempts)
     check_written(rep.files)
@@ -142,6 +152,8 @@ def add_suite_commands(sub: Any) -> None:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--redundant", type=_pair, help="two redundant joints J1,J2 (URDF robots)")
     p.add_argument("--task", help="task rows (default: the robot's, 'x y z wy wz' for a URDF)")
+    p.add_argument("--radius", type=_range, help="path start's distance from the base lo,hi [m]")
+    p.add_argument("--height", type=_range, help="path height lo,hi [m] (3-D arms)")
     p.add_argument("--max-attempts", type=int, default=200, help="candidates per scene at most")
     p.add_argument("--label", action="store_true", help="also label feasibility")
     p.add_argument("--timeout", type=float, default=300.0, help="labelling time-out [s]")

@@ -53,6 +53,7 @@ A candidate is rejected (reasons, in the order checked):
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections import Counter
@@ -131,33 +132,41 @@ PROFILES: dict[str, RobotProfile] = {
 
 
 def profile_for(
-    robot: str, redundant: tuple[str, str] | None = None, axes: str | None = None
+    robot: str,
+    redundant: tuple[str, str] | None = None,
+    axes: str | None = None,
+    radius: tuple[float, float] | None = None,
+    height: tuple[float, float] | None = None,
 ) -> RobotProfile:
     """The profile of a shipped robot, or one for a URDF/xacro file.
 
     Args:
         robot: ``pa10``, ``planar4``, ``panda`` or a ``.urdf``/``.xacro`` path.
         redundant: the two redundant joints (required for a file).
-        axes: the task rows (default ``x y z wy wz``).
+        axes: the task rows (default: the robot's; ``x y z wy wz`` for a file, which is
+            planar when the rows have no ``z``).
+        radius: range of the path start's distance from the base [m] (default: the
+            robot's; the PA10's for a file).
+        height: range of the path's height [m] (likewise).
 
     Raises:
         SuiteError: a file without ``redundant``, or an unknown name.
     """
     if robot in PROFILES:
         base = PROFILES[robot]
-        if redundant is None and axes is None:
-            return base
-        return RobotProfile(**{**base.__dict__, "redundant": redundant or base.redundant,
-                               "axes": axes or base.axes})  # fmt: skip
-    if not robot.endswith((".urdf", ".xacro")):
+    elif robot.endswith((".urdf", ".xacro")):
+        if redundant is None:
+            raise SuiteError(f"{robot}: give the two redundant joints (--redundant J1,J2)")
+        planar = axes is not None and "z" not in axes.split()
+        base = RobotProfile(Path(robot).name.split(".")[0], str(Path(robot).resolve()),
+                            planar=planar)  # fmt: skip
+    else:
         raise SuiteError(
             f"unknown robot {robot!r}; robots are: {choices(PROFILES)} or a .urdf/.xacro path"
         )
-    if redundant is None:
-        raise SuiteError(f"{robot}: give the two redundant joints (--redundant J1,J2)")
-    path = str(Path(robot).resolve())
-    return RobotProfile(Path(robot).stem.split(".")[0], path, axes=axes or "x y z wy wz",
-                        redundant=redundant)  # fmt: skip
+    changes = {"redundant": redundant, "axes": axes, "radius": radius, "height": height}
+    given: dict[str, Any] = {k: v for k, v in changes.items() if v is not None}
+    return dataclasses.replace(base, **given) if given else base
 
 
 class Candidate(NamedTuple):
