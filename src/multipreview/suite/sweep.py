@@ -208,12 +208,15 @@ def _on_pool(jobs: list[Job], duration: float | None, workers: int) -> Iterator[
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    try:
         futures: dict[Future[dict[str, Any]], Job] = {
             pool.submit(run_one, j.scenario_file, j.controller, j.seed, duration): j for j in jobs
         }
         for fut in as_completed(futures):
             yield _result(fut.result, futures[fut])
+    finally:  # on an interrupt, drop the queued runs instead of waiting for them
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _on_dask(jobs: list[Job], duration: float | None, address: str) -> Iterator[dict[str, Any]]:
