@@ -85,3 +85,17 @@ def test_sweep_command_skips_what_is_done(tmp_path, capsys):
     assert len(read_results(out / "results.csv")) == 1
     assert main(argv[:3] + ["Nope"] + argv[4:]) == 2
     assert "unknown controller(s) ['Nope']" in capsys.readouterr().err
+
+
+def test_report_reads_labels_stored_after_the_sweep(tmp_path):
+    from multipreview.suite.report import build_report
+
+    scen = tmp_path / "a.toml"
+    scen.write_text("")
+    (tmp_path / "a.label.json").write_text(json.dumps({"label": "feasible", "reason": "plan"}))
+    rows = [{**r, "feasible": ""} for r in ROWS if r["scenario"] == "a"]
+    write_results(tmp_path / "results.csv", rows)
+    (tmp_path / "sweep.json").write_text(json.dumps({"scenarios": [str(scen)]}))
+    doc = build_report(tmp_path)
+    assert doc["controllers"]["MultiPreview"]["feasible_runs"] == 1
+    assert doc["label_reasons"] == {"a": {"label": "feasible", "reason": "plan"}}

@@ -2,8 +2,9 @@
 
 ``OUT/report.json``, ``OUT/report.md`` and ``OUT/mean_S_full_ROBOT.png`` from
 ``OUT/results.csv``. Completion rates count runs on scenes labelled ``feasible``
-only; ``mean_S_full`` is averaged over every run without an error. Paired comparisons
-take the runs of two controllers on the same scenario and seed: on completion (feasible
+only (the label stored beside the scenario now, else the one in the row);
+``mean_S_full`` is averaged over every run without an error. Paired comparisons take
+the runs of two controllers on the same scenario and seed: on completion (feasible
 scenes), a win is completing where the other does not; on ``mean_S_full``, a
 difference within 1e-9 is a tie. Generation reports (``generation.json``) found beside
 the scenarios (``OUT/sweep.json`` lists them) are summarised with their rejection
@@ -20,7 +21,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from multipreview.suite import SuiteError
-from multipreview.suite.feasibility import label_path
+from multipreview.suite.feasibility import label_path, read_label
 from multipreview.suite.sweep import read_results, sweep_inputs
 
 PAIRS = (("MultiPreview", "SinglePreview"), ("MultiPreview", "NoPreview"))
@@ -126,6 +127,9 @@ def build_report(out: Path) -> dict[str, Any]:
     if not rows:
         raise SuiteError(f"{out / 'results.csv'}: no results to report (run a sweep first)")
     files = sweep_inputs(out).get("scenarios", [])
+    current = {Path(f).stem: read_label(f) for f in files if Path(f).is_file()}
+    for r in rows:  # a scene labelled (or relabelled) after its runs: the label now stored
+        r["feasible"] = current.get(r["scenario"]) or r["feasible"]
     names = sorted({r["controller"] for r in rows})
     robots = sorted({r["robot"] or "(not loaded)" for r in rows})
     by_scene = {r["scenario"]: r["feasible"] or "unlabelled" for r in rows}
