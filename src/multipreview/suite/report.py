@@ -94,6 +94,14 @@ def paired(rows: Sequence[dict[str, str]], a: str, b: str) -> dict[str, Any]:
     return {"pairs": len(keys), "completion": dict(comp), "mean_S_full": dict(score)}
 
 
+def _relative(folder: Path) -> str:
+    """``folder`` relative to the working directory when it lies under it."""
+    try:
+        return str(folder.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(folder)
+
+
 def generation_summaries(scenario_files: Sequence[str]) -> dict[str, Any]:
     """``generation.json`` (rejection counts) of each folder holding a swept scenario."""
     out: dict[str, Any] = {}
@@ -102,7 +110,8 @@ def generation_summaries(scenario_files: Sequence[str]) -> dict[str, Any]:
         if gen.is_file():
             doc = json.loads(gen.read_text())
             keys = ("robot", "seed", "candidates", "rejected")
-            out[folder] = {k: doc.get(k) for k in keys} | {"scenes": len(doc.get("scenes", []))}
+            shown = _relative(Path(folder))
+            out[shown] = {k: doc.get(k) for k in keys} | {"scenes": len(doc.get("scenes", []))}
     return out
 
 
