@@ -12,6 +12,7 @@ from multipreview.suite.generate import PROFILES, generate_suite
 from multipreview.suite.sweep import COLUMNS, TIMING_COLUMNS, read_results, run_sweep
 
 CONTROLLERS = ["NoPreview", "SinglePreview"]
+DURATION = 0.5  # [s] of each path
 
 
 @pytest.fixture(scope="module")
@@ -27,48 +28,44 @@ def _strip(rows):
     return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
 
 
-@pytest.fixture(scope="module")
-def pool_rows(scenes, tmp_path_factory):
-    out = tmp_path_factory.mktemp("pool")
-    res = run_sweep(scenes, CONTROLLERS, out, seeds=[0], workers=2, duration=1.0)
-    assert (res.ran, res.skipped, res.failed) == (6, 0, 0)
-    return read_results(out / "results.csv")
-
-
-def test_pool_rows_are_sorted_and_complete(pool_rows):
-    keys = [(r["scenario"], r["controller"], r["seed"]) for r in pool_rows]
+def _check_pool_rows(rows):
+    keys = [(r["scenario"], r["controller"], r["seed"]) for r in rows]
     assert keys == sorted(keys) and len(keys) == 6
-    assert all(r["robot"] == "planar4" and r["error"] == "" for r in pool_rows)
-    assert {r["feasible"] for r in pool_rows if r["scenario"] == "planar4-s7-000"} == {"feasible"}
-    assert {r["feasible"] for r in pool_rows if r["scenario"] != "planar4-s7-000"} == {""}
-    assert all(float(r["end_time_s"]) <= 1.0 + 1e-9 for r in pool_rows)
+    assert all(r["robot"] == "planar4" and r["error"] == "" for r in rows)
+    assert {r["feasible"] for r in rows if r["scenario"] == "planar4-s7-000"} == {"feasible"}
+    assert {r["feasible"] for r in rows if r["scenario"] != "planar4-s7-000"} == {""}
+    assert all(float(r["end_time_s"]) <= DURATION + 1e-9 for r in rows)
 
 
-def test_dask_local_cluster_gives_the_same_results(scenes, pool_rows, tmp_path):
+def test_pool_and_dask_agree_and_a_cut_sweep_resumes(scenes, tmp_path):
+    # one test, so that pytest-xdist does not run the pool sweep twice
+    res = run_sweep(scenes, CONTROLLERS, tmp_path / "pool", seeds=[0], workers=2,
+                    duration=DURATION)  # fmt: skip
+    assert (res.ran, res.skipped, res.failed) == (6, 0, 0)
+    pool_rows = read_results(tmp_path / "pool" / "results.csv")
+    _check_pool_rows(pool_rows)
+
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
         n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster:
-        res = run_sweep(
-            scenes, CONTROLLERS, tmp_path, seeds=[0], scheduler=cluster.scheduler_address,
-            duration=1.0,
-        )  # fmt: skip
+        res = run_sweep(scenes, CONTROLLERS, tmp_path / "dask", seeds=[0],
+                        scheduler=cluster.scheduler_address, duration=DURATION)  # fmt: skip
     assert res.ran == 6
-    assert _strip(read_results(tmp_path / "results.csv")) == _strip(pool_rows)
+    assert _strip(read_results(tmp_path / "dask" / "results.csv")) == _strip(pool_rows)
 
-
-def test_resume_runs_only_what_is_missing(scenes, pool_rows, tmp_path):
-    path = tmp_path / "results.csv"
+    path = tmp_path / "cut" / "results.csv"
+    path.parent.mkdir()
     with path.open("w", newline="") as fh:  # as a sweep killed after 4 runs leaves it
         w = csv.DictWriter(fh, COLUMNS, lineterminator="\n")
         w.writeheader()
         w.writerows(pool_rows[:2] + pool_rows[3:5])
-    res = run_sweep(scenes, CONTROLLERS, tmp_path, seeds=[0], workers=1, duration=1.0)
+    res = run_sweep(scenes, CONTROLLERS, path.parent, seeds=[0], workers=1, duration=DURATION)
     assert (res.ran, res.skipped) == (2, 4)
     rows = read_results(path)
     assert _strip(rows) == _strip(pool_rows)
     assert rows[0]["wall_s"] == pool_rows[0]["wall_s"]  # kept, not redone
-    again = run_sweep(scenes, CONTROLLERS, tmp_path, seeds=[0], workers=1, duration=1.0)
+    again = run_sweep(scenes, CONTROLLERS, path.parent, seeds=[0], workers=1, duration=DURATION)
     assert (again.ran, again.skipped) == (0, 6)
 
 
