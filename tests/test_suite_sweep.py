@@ -84,3 +84,13 @@ def test_a_failing_run_is_a_row_with_its_error(scenes, tmp_path):
     rows = {r["scenario"]: r for r in read_results(tmp_path / "out" / "results.csv")}
     assert "ScenarioError" in rows["broken"]["error"] and "torus" in rows["broken"]["error"]
     assert rows[good.stem]["error"] == "" and rows[good.stem]["completed"] == "True"
+
+
+def test_a_controller_that_raises_gives_an_error_row():
+    # the global reference finds no plan on this shipped scene: its reset raises
+    from multipreview.suite.sweep import run_one
+
+    scene = Path(__file__).resolve().parents[1] / "suites/generated/pa10/pa10-s0-023.toml"
+    row = run_one(str(scene), "GlobalReference", 0, 0.5)
+    assert row["robot"] == "pa10" and "no global plan" in row["error"]
+    assert "completed" not in row and row["wall_s"] > 0
