@@ -246,6 +246,14 @@ def _result(get: Callable[[], dict[str, Any]], job: Job) -> dict[str, Any]:
                 "wall_s": float("nan")}  # fmt: skip
 
 
+def _resolve(spec: str) -> str:
+    """A scenario file's absolute path (a shipped name's file; else the spec unchanged)."""
+    from multipreview.scenario import builtin_scenarios
+
+    path = builtin_scenarios().get(spec, Path(spec))
+    return str(path.resolve()) if path.is_file() else spec
+
+
 def run_sweep(
     scenarios: Sequence[str],
     controllers: Sequence[str],
@@ -274,7 +282,7 @@ def run_sweep(
     from tqdm import tqdm
 
     t0 = time.perf_counter()
-    files = [str(Path(f).resolve()) if Path(f).is_file() else f for f in scenarios]
+    files = [_resolve(f) for f in scenarios]
     jobs = make_jobs(files, controllers, seeds)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "results.csv"
