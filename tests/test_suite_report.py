@@ -62,7 +62,9 @@ def test_report_command_writes_json_markdown_and_figures(tmp_path, capsys):
         assert (tmp_path / f"mean_S_full_{robot}.png").stat().st_size > 1000
     md = (tmp_path / "report.md").read_text()
     assert "| pa10 | MultiPreview | 2 | 2 | 2 | 1.000 |" in md
-    assert "MultiPreview vs NoPreview | 3 | 1 / 1 / 0 | 1 / 1 / 1 |" in md
+    assert "| all | MultiPreview vs NoPreview | 3 | 1 / 1 / 0 | 1 / 1 / 1 |" in md
+    assert "| pa10 | MultiPreview vs NoPreview | 2 | 1 / 1 / 0 | 1 / 1 / 0 |" in md
+    assert doc["paired_by_robot"]["planar4"]["MultiPreview vs NoPreview"]["pairs"] == 1
     assert "# Sweep report" in capsys.readouterr().out
 
 

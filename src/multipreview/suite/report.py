@@ -126,6 +126,10 @@ def label_reasons(scenario_files: Sequence[str]) -> dict[str, dict[str, str]]:
     return out
 
 
+def _pairs(rows: Sequence[dict[str, str]], names: Sequence[str]) -> dict[str, Any]:
+    return {f"{a} vs {b}": paired(rows, a, b) for a, b in PAIRS if a in names and b in names}
+
+
 def build_report(out: Path) -> dict[str, Any]:
     """The ``report.json`` document of ``out/results.csv``.
 
@@ -154,8 +158,9 @@ def build_report(out: Path) -> dict[str, Any]:
                  for c in names}
             for rb in robots
         },
-        "paired": {f"{a} vs {b}": paired(rows, a, b) for a, b in PAIRS
-                   if a in names and b in names},
+        "paired": _pairs(rows, names),
+        "paired_by_robot": {rb: _pairs([r for r in rows if r["robot"] == rb], names)
+                            for rb in robots if rb != "(not loaded)"},
         "generation": generation_summaries(files),
         "label_reasons": label_reasons(files),
     }  # fmt: skip
@@ -192,15 +197,17 @@ def report_markdown(doc: dict[str, Any], figures: Sequence[str]) -> str:
             "",
             "## Paired comparisons (same scenario and seed): wins / ties / losses",
             "",
-            "| pair | pairs | completion (feasible) | mean S (full) |",
-            "|---|---|---|---|",
+            "| robot | pair | pairs | completion (feasible) | mean S (full) |",
+            "|---|---|---|---|---|",
         ]
-        for pair, p in doc["paired"].items():
-            c, s = p["completion"], p["mean_S_full"]
-            lines.append(
-                f"| {pair} | {p['pairs']} | {c['wins']} / {c['ties']} / {c['losses']} | "
-                f"{s['wins']} / {s['ties']} / {s['losses']} |"
-            )
+        groups = {"all": doc["paired"], **doc["paired_by_robot"]}
+        for robot, pairs in groups.items():
+            for pair, p in pairs.items():
+                c, s = p["completion"], p["mean_S_full"]
+                lines.append(
+                    f"| {robot} | {pair} | {p['pairs']} | {c['wins']} / {c['ties']} / "
+                    f"{c['losses']} | {s['wins']} / {s['ties']} / {s['losses']} |"
+                )
     if doc["generation"]:
         lines += ["", "## Generated scenes: candidates rejected, by reason", ""]
         for folder, g in doc["generation"].items():
