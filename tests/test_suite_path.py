@@ -80,3 +80,34 @@ def test_errors_name_the_key(edit, match):
 def test_line_form_unchanged():
     path = parse_path({"start": [0, 0, 0], "velocity": [0.1, 0, 0], "duration": 2.0}, "w")
     assert np.allclose(path.position(1.0), [0.1, 0, 0])
+
+
+def test_orientation_turns_along_a_segment_that_gives_one():
+    # an arc around a vertical cylinder with the tool pointing at its axis: the tool
+    # turns with the radius, so it stays normal to the surface
+    import pinocchio as pin
+
+    R0 = pin.rpy.rpyToMatrix(0.0, np.pi / 2, np.pi)  # tool z along -x: towards the axis
+    table = {
+        "start": [0.3, 0.0, 0.5],
+        "duration": 3.0,
+        "rpy": [0.0, np.pi / 2, np.pi],
+        "segments": [
+            {"type": "arc", "center": [0.0, 0.0, 0.5], "angle_deg": 90.0,
+             "rpy": [0.0, np.pi / 2, np.pi + np.pi / 2]},
+            {"type": "line", "to": [0.0, 0.3, 0.8]},
+        ],
+    }  # fmt: skip
+    path = parse_path(table, "t.toml: [path]")
+    t_arc = (0.3 * np.pi / 2) / path.speed
+    for frac in (0.0, 0.25, 0.5, 1.0):
+        R = path.rotation_at(frac * t_arc)
+        Rz = pin.rpy.rpyToMatrix(0.0, 0.0, frac * np.pi / 2)
+        assert np.allclose(R, Rz @ R0, atol=1e-9)
+        radial = path.position(frac * t_arc) - np.array([0.0, 0.0, 0.5])
+        assert np.allclose(R[:, 2], -radial / np.linalg.norm(radial), atol=1e-9)
+    # the line keeps the arc's end orientation; held after the end
+    assert np.allclose(path.rotation_at(t_arc + 0.3), path.rotation_at(t_arc), atol=1e-12)
+    assert np.allclose(path.rotation_at(99.0), path.rotation_at(t_arc), atol=1e-12)
+    with pytest.raises(PathError, match=r"segments\[0\]\.rpy: expected 3"):
+        parse_path({**table, "segments": [{**table["segments"][0], "rpy": [0, 1]}]}, "t")

@@ -206,21 +206,34 @@ def arc_segment(
 class SegmentPath(HandPath):
     """Line and arc segments, one after the other, travelled at constant speed.
 
-    The hand orientation is constant (the tool normal to a flat face). Between
-    segments the position is continuous; the velocity may turn at a corner.
+    The hand orientation is constant (the tool normal to a flat face) unless
+    segments give their own: then it turns uniformly along each such segment, about
+    one axis (the geodesic), from the orientation at the segment's start to the one
+    given for its end. Between segments the position and orientation are continuous;
+    the velocity may turn at a corner.
 
     Attributes:
         segments: the pieces, each starting where the previous ends.
         duration: [s].
-        rotation: ``(3, 3)`` hand orientation.
+        rotation: ``(3, 3)`` hand orientation at the start.
         speed: path length / duration [m/s].
     """
 
-    def __init__(self, segments: tuple[Segment, ...], duration: float, rotation: ArrayLike) -> None:
+    def __init__(
+        self,
+        segments: tuple[Segment, ...],
+        duration: float,
+        rotation: ArrayLike,
+        end_rotations: tuple[NDArray[np.float64] | None, ...] | None = None,
+    ) -> None:
         """Args: segments: at least one, of non-zero total length; duration [s]; rotation.
 
+        ``end_rotations[i]`` is the ``(3, 3)`` orientation at the end of segment i
+        (None: the orientation at its start, kept).
+
         Raises:
-            PathError: no segments, zero length, a gap between segments, or duration <= 0.
+            PathError: no segments, zero length, a gap between segments, duration <= 0,
+                or ``end_rotations`` of another length than ``segments``.
         """
         if not segments:
             raise PathError("a segment path needs at least one segment")
@@ -233,11 +246,21 @@ class SegmentPath(HandPath):
             raise PathError(
                 f"need total length > 0 and duration > 0, got {lengths.sum()} m, {duration} s"
             )
+        ends = end_rotations or (None,) * len(segments)
+        if len(ends) != len(segments):
+            raise PathError(f"{len(ends)} end rotations for {len(segments)} segments")
         self.segments = tuple(segments)
         self.duration = float(duration)
         self.rotation = np.asarray(rotation, dtype=float)
         self.speed = float(lengths.sum() / duration)
         self._bounds = np.concatenate([[0.0], np.cumsum(lengths)])
+        # per segment: the orientation at its start and the rotation vector to its end
+        self._turns: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+        R = self.rotation
+        for end in ends:
+            w = np.zeros(3) if end is None else np.asarray(pin.log3(R.T @ np.asarray(end)))
+            self._turns.append((R, w))
+            R = R @ pin.exp3(w)
 
     def _locate(self, t: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
         """Segment index and fraction in it at times ``t`` ``(T,)``."""
@@ -258,8 +281,10 @@ class SegmentPath(HandPath):
         return out[0] if tt.ndim == 0 else out
 
     def rotation_at(self, t: float) -> NDArray[np.float64]:
-        """The constant hand orientation."""
-        return self.rotation
+        """The hand orientation at t [s] (constant, or turning along the segments)."""
+        idx, u = self._locate(np.array([float(t)]))
+        R0, w = self._turns[int(idx[0])]
+        return R0 if not w.any() else np.asarray(R0 @ pin.exp3(float(u[0]) * w))
 
     def velocity_at(self, t: float) -> NDArray[np.float64]:
         """Hand velocity at t [m/s] (the tangent at constant speed; zero after the end)."""
@@ -274,7 +299,10 @@ class SegmentPath(HandPath):
 LINE_KEYS = ("start", "velocity", "duration", "rpy")
 #: Keys of a ``[path]`` table made of segments, and of each kind of segment.
 SEGMENT_PATH_KEYS = ("start", "segments", "duration", "rpy")
-SEGMENT_KEYS = {"line": ("type", "to"), "arc": ("type", "center", "angle_deg", "axis")}
+SEGMENT_KEYS = {
+    "line": ("type", "to", "rpy"),
+    "arc": ("type", "center", "angle_deg", "axis", "rpy"),
+}
 
 
 def _parse_segment(item: Any, start: NDArray[np.float64], where: str) -> Segment:
@@ -307,14 +335,20 @@ def _parse_segment_path(t: dict[str, Any], where: str, duration: float) -> Segme
     raw = t["segments"]
     if not isinstance(raw, list) or not raw:
         raise PathError(f"{where}.segments: expected a non-empty array of tables, got {raw!r}")
-    segments = []
+    segments, ends = [], []
     for i, item in enumerate(raw):
         seg = _parse_segment(item, start, f"{where}.segments[{i}]")
         segments.append(seg)
         start = seg.end
+        end = item.get("rpy")
+        ends.append(
+            None
+            if end is None
+            else pin.rpy.rpyToMatrix(*vector(end, 3, f"{where}.segments[{i}].rpy", PathError))
+        )
     rpy = vector(t.get("rpy", [0.0, 0.0, 0.0]), 3, f"{where}.rpy", PathError)
     try:
-        return SegmentPath(tuple(segments), duration, pin.rpy.rpyToMatrix(*rpy))
+        return SegmentPath(tuple(segments), duration, pin.rpy.rpyToMatrix(*rpy), tuple(ends))
     except PathError as exc:
         raise PathError(f"{where}: {exc}") from exc
 
@@ -333,8 +367,9 @@ def parse_path(table: Mapping[str, Any], where: str) -> HandPath:
         segments = [
             { type = "line", to = [0.5, 0.1, 0.3] },                          # [m]
             { type = "arc", center = [0.4, 0.1, 0.3], angle_deg = 90.0,       # [m], [deg]
-              axis = [0.0, 0.0, 1.0] },         # optional, default +z (right hand)
-        ]
+              axis = [0.0, 0.0, 1.0],           # optional, default +z (right hand)
+              rpy = [3.14159, 0.0, 1.5708] },   # optional: the orientation at its end,
+        ]                                       # reached by turning uniformly along it
 
     Args:
         table: the parsed ``[path]`` table.
