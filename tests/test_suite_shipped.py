@@ -38,5 +38,6 @@ def test_shipped_files_are_what_their_seed_gives(tmp_path):
 
 def test_designed_list_points_at_labelled_scenarios():
     files = expand_scenarios([str(SUITES / "designed" / "list.txt")])
-    assert [Path(f).name for f in files] == ["pa10-paper.toml", "planar4.toml"]
+    names = ["pa10-paper.toml", "planar4.toml", "pa10-trap.toml", "planar4-trap.toml"]
+    assert [Path(f).name for f in files] == names
     assert all(Path(f).is_file() and read_label(f) is not None for f in files)

@@ -86,11 +86,17 @@ def test_a_failing_run_is_a_row_with_its_error(scenes, tmp_path):
     assert rows[good.stem]["error"] == "" and rows[good.stem]["completed"] == "True"
 
 
-def test_a_controller_that_raises_gives_an_error_row():
-    # the global reference finds no plan on this shipped scene: its reset raises
+def test_a_run_that_raises_gives_an_error_row(tmp_path):
+    # a box over the base puts link 1 in collision at q(0): simulate raises (StartError)
     from multipreview.suite.sweep import run_one
 
-    scene = Path(__file__).resolve().parents[1] / "suites/generated/pa10/pa10-s0-023.toml"
-    row = run_one(str(scene), "GlobalReference", 0, 0.5)
-    assert row["robot"] == "pa10" and "no global plan" in row["error"]
+    shipped = Path(__file__).resolve().parents[1] / "suites/generated/planar4"
+    (tmp_path / "scenes").mkdir()
+    scene = (shipped / "scenes/planar4-s0-000.toml").read_text()
+    blocker = '\n[[shapes]]\nname = "blocker"\ntype = "box"\nsize = [0.3, 0.3, 0.2]\n'
+    (tmp_path / "scenes/planar4-s0-000.toml").write_text(scene + blocker)
+    scen = tmp_path / "planar4-s0-000.toml"
+    scen.write_text((shipped / "planar4-s0-000.toml").read_text())
+    row = run_one(str(scen), "NoPreview", 0, 0.5)
+    assert row["robot"] == "planar4" and "collision" in row["error"], row["error"]
     assert "completed" not in row and row["wall_s"] > 0

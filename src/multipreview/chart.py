@@ -16,8 +16,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import NamedTuple
 
+import numba
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +31,27 @@ from multipreview.robot import Robot
 
 #: Norm of the task residual accepted as solved [m, rad] (issue: <= 1e-9).
 IK_TOLERANCE = 1e-10
+
+
+class IKStatus(IntEnum):
+    """Outcome of one chart solve, shared by :class:`RedundancyChart` and :class:`FastChart`.
+
+    ``CONVERGED``: residual within tolerance inside the limits; ``JOINT_LIMIT``: the
+    redundant values are outside the limits, or Newton stalled with a solved joint on
+    a limit; ``NO_CONVERGENCE``: out of reach, or a singular task Jacobian.
+    """
+
+    CONVERGED = 0
+    JOINT_LIMIT = 1
+    NO_CONVERGENCE = 2
+
+    @property
+    def label(self) -> str:
+        """Lower-case name (``"converged"``, ``"joint_limit"``, ``"no_convergence"``)."""
+        return self.name.lower()
+
+    def __str__(self) -> str:
+        return self.label
 
 
 @dataclass(frozen=True, init=False)
@@ -52,6 +75,18 @@ class HandTarget:
             raise ShapeError(f"target rotation is not a rotation matrix: {rot.tolist()}")
         object.__setattr__(self, "position", readonly(pos))
         object.__setattr__(self, "rotation", readonly(rot))
+
+
+class TargetBatch(NamedTuple):
+    """One hand target per row, as arrays (no per-row validation: the hot path).
+
+    Attributes:
+        positions: ``(N, 3)`` [m].
+        rotations: ``(N, 3, 3)`` rotation matrices.
+    """
+
+    positions: NDArray[np.float64]
+    rotations: NDArray[np.float64]
 
 
 def task_residual(conf: Configuration, task: TaskSpace, target: HandTarget) -> NDArray[np.float64]:
@@ -86,16 +121,14 @@ class IKResult(NamedTuple):
         success: residual <= tolerance within the joint limits.
         residual: norm of the task residual [m, rad].
         iterations: Newton iterations used.
-        status: ``"converged"``; ``"joint_limit"`` (the redundant values are outside
-            the limits, or Newton stalled with a solved joint on its limit); or
-            ``"no_convergence"`` (out of reach, or a singular task Jacobian).
+        status: the :class:`IKStatus`.
     """
 
     q: NDArray[np.float64]
     success: bool
     residual: float
     iterations: int
-    status: str
+    status: IKStatus
 
 
 class IKBatch(NamedTuple):
@@ -105,13 +138,13 @@ class IKBatch(NamedTuple):
         Q: ``(N, nq)`` configurations [rad].
         success: ``(N,)``.
         residual: ``(N,)`` [m, rad].
-        status: ``(N,)`` strings, as in :class:`IKResult`.
+        status: ``(N,)`` int8 :class:`IKStatus` values.
     """
 
     Q: NDArray[np.float64]
     success: NDArray[np.bool_]
     residual: NDArray[np.float64]
-    status: NDArray[np.str_]
+    status: NDArray[np.int8]
 
 
 def _newton(
@@ -132,7 +165,7 @@ def _newton(
     norm = float(np.linalg.norm(r))
     for it in range(max_iterations):
         if norm <= tolerance:
-            return IKResult(q, True, norm, it, "converged")
+            return IKResult(q, True, norm, it, IKStatus.CONVERGED)
         Jr = task_residual_jacobian(conf, task, target)[:, free]
         step = -pinv(Jr) @ r
         big = float(np.linalg.norm(step))
@@ -152,9 +185,10 @@ def _newton(
         else:
             break
     if norm <= tolerance:
-        return IKResult(q, True, norm, max_iterations, "converged")
+        return IKResult(q, True, norm, max_iterations, IKStatus.CONVERGED)
     stuck = np.any((q[free] <= lower) | (q[free] >= upper))
-    return IKResult(q, False, norm, max_iterations, "joint_limit" if stuck else "no_convergence")
+    status = IKStatus.JOINT_LIMIT if stuck else IKStatus.NO_CONVERGENCE
+    return IKResult(q, False, norm, max_iterations, status)
 
 
 class RedundancyChart:
@@ -190,7 +224,7 @@ class RedundancyChart:
 
         Raises:
             FrameError: unknown joint name.
-            ChartError: ``n - k != m``, or a joint named twice.
+            ChartError: ``m >= n`` (too many task rows), ``n - k != m``, or a joint named twice.
         """
         self.robot = robot
         self.task = task if isinstance(task, TaskSpace) else TaskSpace(task)
@@ -199,6 +233,13 @@ class RedundancyChart:
         if len(set(idx)) != len(idx):
             raise ChartError(f"redundant joints repeat: {self.redundant}")
         self.redundant_index = np.array(idx, dtype=np.intp)
+        if self.task.m >= robot.nq:
+            fewer = " ".join(self.task.axes[: robot.nq - 1])
+            raise ChartError(
+                f"task {str(self.task)!r} has m = {self.task.m} rows but robot {robot.name!r} "
+                f"has only n = {robot.nq} joints: no self-motion is left (a chart needs m < n); "
+                f"use at most {robot.nq - 1} task rows, e.g. {fewer!r}"
+            )
         self.free_index = np.array([i for i in range(robot.nq) if i not in idx], dtype=np.intp)
         if self.free_index.size != self.task.m:
             raise ChartError(
@@ -234,7 +275,7 @@ class RedundancyChart:
         q[self.redundant_index] = zz
         lo, hi = self.robot.lower[self.redundant_index], self.robot.upper[self.redundant_index]
         if np.any(zz < lo) or np.any(zz > hi):
-            return IKResult(q, False, float("inf"), 0, "joint_limit")
+            return IKResult(q, False, float("inf"), 0, IKStatus.JOINT_LIMIT)
         best: IKResult | None = None
         for start in (q, self.home, *self._restarts):
             start = start.copy()
@@ -267,13 +308,13 @@ class RedundancyChart:
             np.stack([r.q for r in results]),
             np.array([r.success for r in results]),
             np.array([r.residual for r in results]),
-            np.array([r.status for r in results]),
+            np.array([r.status for r in results], dtype=np.int8),
         )
 
 
 def solve_task(
     robot: Robot,
-    task: TaskSpace,
+    task: TaskSpace | str,
     target: HandTarget,
     q0: ArrayLike,
     max_iterations: int = 100,
@@ -281,7 +322,7 @@ def solve_task(
     """Inverse kinematics with every joint free (minimum-norm Newton steps)."""
     return _newton(
         robot,
-        task,
+        task if isinstance(task, TaskSpace) else TaskSpace(task),
         target,
         robot.check_q(q0),
         np.arange(robot.nq),
@@ -361,6 +402,11 @@ def check_chart(
     return ChartReport(sols, svals, cond)
 
 
+def _max_threads() -> int:
+    """The number of numba threads (the most a parallel batch can use)."""
+    return int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+
+
 class FastChart:
     """The same chart compiled: one Newton solve per row, batched (GA and maps).
 
@@ -380,7 +426,8 @@ class FastChart:
             threads: numba threads for a batch.
             max_iterations: Newton iterations per solve (default: the chart's).
         """
-        from multipreview.fastkin import model_arrays
+        from multipreview.kernels.chart import ChartProblem
+        from multipreview.kernels.model import model_arrays
 
         self.chart = chart
         self.robot = chart.robot
@@ -388,52 +435,71 @@ class FastChart:
         self.max_iterations = int(max_iterations or chart.max_iterations)
         if self.max_iterations < 1:
             raise IKError(f"max_iterations must be >= 1, got {max_iterations}")
-        self._arrays = tuple(model_arrays(chart.robot))
-        self._red = chart.redundant_index.astype(np.int64)
-        self._free = chart.free_index.astype(np.int64)
-        self._rows = chart.task.rows.astype(np.int64)
-        self._lower = np.ascontiguousarray(chart.robot.lower)
-        self._upper = np.ascontiguousarray(chart.robot.upper)
+        #: the kernel's fixed inputs (a flat NamedTuple: it enters parallel loops)
+        self.problem = ChartProblem(
+            *model_arrays(chart.robot),
+            red=chart.redundant_index.astype(np.int64),
+            free=chart.free_index.astype(np.int64),
+            lower=np.ascontiguousarray(chart.robot.lower),
+            upper=np.ascontiguousarray(chart.robot.upper),
+            rows=chart.task.rows.astype(np.int64),
+            tol=float(chart.tolerance),
+            max_iter=self.max_iterations,
+        )
 
     def solve_raw(
         self,
         Z: NDArray[np.float64],
-        target: HandTarget | Sequence[HandTarget],
+        target: HandTarget | TargetBatch | Sequence[HandTarget],
         Q0: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.float64]]:
-        """Hot path: ``Z (N, k)``, warm starts ``Q0 (N, nq)`` -> ``Q, status codes, residual``.
+    ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.float64], NDArray[np.int64]]:
+        """Hot path: ``Z (N, k)``, warm starts ``Q0 (N, nq)`` -> Q, status, residual, iterations.
 
-        ``target`` is one hand target for all rows, or one per row. The arrays must be
-        C-contiguous float64 of the right shapes (not checked). Status codes are those
-        of :mod:`multipreview.fastkin`.
+        ``target`` is one hand target for all rows, or one per row (a
+        :class:`TargetBatch` or a sequence). The arrays must be C-contiguous float64
+        of the right shapes (not checked). Status codes are :class:`IKStatus` values;
+        ``iterations (N,)`` counts each row's Newton steps.
         """
-        from multipreview import fastkin
+        from multipreview.kernels import chart as kc
 
         Q = np.array(Q0, dtype=float, order="C")
         N = Q.shape[0]
+        P, R = self._targets(target, N)
+        status = np.empty(N, dtype=np.int8)
+        residual = np.empty(N)
+        iterations = np.empty(N, dtype=np.int64)
+        args = (Q, np.ascontiguousarray(Z, dtype=float), self.problem, P, R)
+        if self.threads > 1 and N > 1:
+            previous = numba.get_num_threads()
+            numba.set_num_threads(min(self.threads, _max_threads()))
+            try:
+                kc.chart_batch_parallel(
+                    *args, status, residual, iterations, min(N, 4 * self.threads)
+                )
+            finally:
+                numba.set_num_threads(previous)
+        else:
+            kc.chart_batch_serial(*args, status, residual, iterations)
+        return Q, status, residual, iterations
+
+    @staticmethod
+    def _targets(
+        target: HandTarget | TargetBatch | Sequence[HandTarget], N: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Each row's hand target as C-contiguous ``(N, 3)`` positions, ``(N, 3, 3)`` rotations."""
         if isinstance(target, HandTarget):
             P = np.ascontiguousarray(np.broadcast_to(target.position, (N, 3)))
             R = np.ascontiguousarray(np.broadcast_to(target.rotation, (N, 3, 3)))
+        elif isinstance(target, TargetBatch):
+            P = np.ascontiguousarray(target.positions, dtype=float)
+            R = np.ascontiguousarray(target.rotations, dtype=float)
         else:
             P = np.ascontiguousarray([t.position for t in target], dtype=float)
             R = np.ascontiguousarray([t.rotation for t in target], dtype=float)
-        status = np.empty(N, dtype=np.int8)
-        residual = np.empty(N)
-        problem = (
-            self._red, self._free, self._lower, self._upper, self._arrays, self._rows,
-            self.chart.tolerance, self.max_iterations,
-        )  # fmt: skip
-        args = (Q, np.ascontiguousarray(Z, dtype=float), problem, P, R, status, residual)
-        if self.threads > 1 and N > 1:
-            fastkin.chart_batch_parallel(*args, min(N, 4 * self.threads))
-        else:
-            fastkin.chart_batch_serial(*args)
-        return Q, status, residual
+        return P, R
 
     def solve_batch(self, Z: ArrayLike, target: HandTarget, Q0: ArrayLike | None = None) -> IKBatch:
         """As :meth:`RedundancyChart.solve_batch` (without restarts), checked and labelled."""
-        from multipreview.fastkin import STATUS_NAMES
-
         ZZ = as_batch(Z, self.chart.k, "Z")
         if Q0 is None:
             starts = np.repeat(self.chart.home[None, :], ZZ.shape[0], axis=0)
@@ -441,5 +507,5 @@ class FastChart:
             starts = self.robot.check_batch(Q0)
             if starts.shape[0] != ZZ.shape[0]:
                 raise ShapeError(f"Q0 has {starts.shape[0]} rows for {ZZ.shape[0]} rows of Z")
-        Q, status, residual = self.solve_raw(ZZ, target, starts)
-        return IKBatch(Q, status == 0, residual, np.asarray(STATUS_NAMES)[status.astype(np.intp)])
+        Q, status, residual, _ = self.solve_raw(ZZ, target, starts)
+        return IKBatch(Q, status == IKStatus.CONVERGED, residual, status)

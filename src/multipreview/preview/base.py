@@ -2,47 +2,73 @@
 
 Every controller chooses a reference ``q_ref`` for the redundant joints; the base
 class turns it into joint velocities with the Preview Control Equation read with
-weights (formulation Sec. 5)::
+weights (formulation Sec. 5), plus a safety term (a documented departure)::
 
-    dq_d = J_n^+ dr_nd + (I - J_n^+ J_n) K_v E (q_ref - q)        (Eq. 27-28)
+    dq_d  = J_n^+ dr_nd + (I - J_n^+ J_n) E v                     (Eq. 27-28)
     dr_nd = dr_d + K_p (r_d - r)                                 (hand servo)
+    v_z   = K_v (z_ref - z) + lambda c,   c = P_zz g             (safety term)
+    lambda = max(0, (-K_s (Phi - Phi_m) - c . K_v (z_ref - z)) / |c|^2)
 
-where ``J_n`` is the task-selected hand Jacobian (world-aligned rows ``U_m``),
-``E`` keeps the redundant joints' rows and zeroes the others (Eq. 28), and the
-hand error ``r_d - r`` is the task residual of :mod:`multipreview.chart`
-(position, and the rotation vector of ``R R_d^T`` in the selected rows).
+``J_n`` is the task-selected hand Jacobian (world-aligned rows ``U_m``), ``E``
+keeps the redundant joints' rows (Eq. 28), ``z`` the redundant joints, ``P_zz``
+their block of the null-space projector ``P = I - J_n^+ J_n``, and ``g = dPhi/dz``
+the gradient of the potential along the chart (the hand held on its target;
+central differences). Null-space motion changes Phi at ``dPhi/dt = c . v_z``, so
+the term is the least change of the attraction that keeps
+``dPhi/dt >= -K_s (Phi - Phi_m)``: a control-barrier condition that never lets the
+potential fall below ``Phi_m``, the potential at ``margin * d_s``, faster than at
+rate ``K_s``, and pushes the links back out below it. Eq. 27 alone only attracts,
+and lets S slide to 0 between peaks; with the term, the safety monitor is the last
+line of defence, not what ends runs. It acts only inside ``d_s`` (Phi < 0).
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.chart import task_residual
-from multipreview.errors import MultipreviewError
-from multipreview.kinematics import Configuration, pinv
-from multipreview.scenario import Scenario
+from multipreview.config import check_fields, require
+from multipreview.field import ChartField
+from multipreview.ga import GAConfig
+from multipreview.kinematics import Configuration, TaskSpace, pinv
+from multipreview.path import HandPath
+from multipreview.robot import Robot
 
 
 @dataclass(frozen=True)
 class Gains:
-    """Gains of the control law.
+    """Gains of the control law (the scenario's ``[controller]`` table).
 
     Attributes:
         K_p: hand servo gain [1/s].
         K_v: null-space gain towards q_ref [1/s].
+        K_s: rate of the safety term's barrier on the potential [1/s] (0: off, Eq. 27).
+        margin: the barrier's distance as a fraction of d_s (Phi_m is Phi there).
+        h: central-difference step of the potential's gradient [rad].
     """
 
     K_p: float = 20.0
     K_v: float = 2.0
+    K_s: float = 5.0
+    margin: float = 0.3
+    h: float = 1e-3
 
     def __post_init__(self) -> None:
-        if not (self.K_p > 0 and self.K_v >= 0):
-            raise MultipreviewError(f"need K_p > 0 and K_v >= 0, got {self.K_p}, {self.K_v}")
+        check_fields(self)
+        require(self.K_p > 0, self, "K_p", "> 0 [1/s]", self.K_p)
+        require(self.K_v >= 0, self, "K_v", ">= 0 [1/s]", self.K_v)
+        require(self.K_s >= 0, self, "K_s", ">= 0 [1/s]", self.K_s)
+        require(0 <= self.margin < 1, self, "margin", "in [0, 1)", self.margin)
+        require(0 < self.h < 0.1, self, "h", "in (0, 0.1) [rad]", self.h)
+
+    def barrier_potential(self) -> float:
+        """Phi_m: the potential at ``margin * d_s`` (formulation Sec. 3)."""
+        return -1000.0 * (1.0 - self.margin) ** 2
 
 
 class ControlState(NamedTuple):
@@ -86,28 +112,55 @@ class ControlOutput:
 
 
 class Controller(ABC):
-    """A redundancy controller: chooses ``q_ref``; :meth:`step` applies Eq. 27."""
+    """A redundancy controller: chooses ``q_ref``; :meth:`step` applies Eq. 27.
+
+    Built from explicit parts: the hand path and the chart field (which holds the
+    robot, the task, the redundant joints and the evaluator). Drive it yourself::
+
+        ctrl.reset(q0, t0)
+        out = ctrl.step(q, t)        # each period; out.dq [rad/s]
+    """
 
     #: name used in summaries and figures
     name: str = "Controller"
 
-    def __init__(self, scenario: Scenario, gains: Gains | None = None) -> None:
-        """Set up for a scenario.
+    def __init__(self, path: HandPath, field: ChartField, gains: Gains | None = None) -> None:
+        """Set up.
 
         Args:
-            scenario: robot, task, path and scene.
+            path: the hand path ``r_d(t)``.
+            field: the chart field (robot, task, redundant joints, evaluator).
             gains: control gains (paper-like defaults).
         """
-        self.scenario = scenario
-        self.robot = scenario.robot
-        self.task = scenario.task
+        self.path = path
+        self.field = field
         self.gains = gains or Gains()
-        self.chart = scenario.chart()
         self.E = np.zeros(self.robot.nq)
-        self.E[self.chart.redundant_index] = 1.0
+        self.E[field.redundant_index] = 1.0
 
-    def reset(self, state: ControlState) -> None:  # noqa: B027 - optional hook
-        """Prepare for a run starting at ``state`` (GA populations, offline plans)."""
+    @classmethod
+    def from_settings(
+        cls, path: HandPath, field: ChartField, settings: ControllerSettings
+    ) -> Controller:
+        """Build from a scenario's settings (each controller takes the parts it needs)."""
+        return cls(path, field, settings.gains)
+
+    @property
+    def robot(self) -> Robot:
+        """The arm."""
+        return self.field.robot
+
+    @property
+    def task(self) -> TaskSpace:
+        """The hand's task rows."""
+        return self.field.task
+
+    def reset(self, q0: NDArray[np.float64], t0: float = 0.0) -> None:
+        """Prepare for a run from ``q0`` at ``t0`` [s] (GA populations, offline plans)."""
+        self.prepare(ControlState(float(t0), Configuration(self.robot, q0)))
+
+    def prepare(self, state: ControlState) -> None:  # noqa: B027 - optional hook
+        """What :meth:`reset` does at the start state (subclasses)."""
 
     @abstractmethod
     def reference(self, state: ControlState) -> ControlOutput:
@@ -115,20 +168,77 @@ class Controller(ABC):
 
     def hand_velocity(self, state: ControlState) -> NDArray[np.float64]:
         """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)``."""
-        path = self.scenario.path
-        target = path.target(state.t)
-        feed = np.concatenate([path.velocity_at(state.t), np.zeros(3)])
+        target = self.path.target(state.t)
+        feed = np.concatenate([self.path.velocity_at(state.t), np.zeros(3)])
         return np.asarray(
             feed[self.task.rows] - self.gains.K_p * task_residual(state.conf, self.task, target)
         )
 
-    def step(self, state: ControlState) -> ControlOutput:
-        """Joint velocities for this control period (Eq. 27-28)."""
+    def step(self, q: NDArray[np.float64], t: float) -> ControlOutput:
+        """Joint velocities at configuration ``q`` [rad] and time ``t`` [s] (Eq. 27-28)."""
+        return self.step_state(ControlState(float(t), Configuration(self.robot, q)))
+
+    def step_state(self, state: ControlState) -> ControlOutput:
+        """:meth:`step` on a state whose kinematics are already computed."""
         out = self.reference(state)
         Jn = self.task.select(state.conf.frame_jacobian(self.robot.hand))
         Jp = pinv(Jn)
         P = np.eye(self.robot.nq) - Jp @ Jn
         dq_task = Jp @ self.hand_velocity(state)
-        dq_null = P @ (self.gains.K_v * self.E * (out.q_ref - state.conf.q))
-        out.dq_task, out.dq_null = dq_task, dq_null
+        v = self.gains.K_v * self.E * (out.q_ref - state.conf.q)
+        out.dq_task, out.dq_null = dq_task, P @ self.safety(state, v, P)
         return out
+
+    def potential_gradient(self, state: ControlState, phi: float) -> NDArray[np.float64]:
+        """``dPhi/dz`` along the chart at the current target (central differences).
+
+        Args:
+            state: the current state.
+            phi: Phi at the current configuration (used where a solve fails).
+        """
+        q = np.asarray(state.conf.q)
+        red, h = self.field.redundant_index, self.gains.h
+        k = red.size
+        Z = np.concatenate([q[red] + h * np.eye(k), q[red] - h * np.eye(k)])
+        sol = self.field.configurations(Z, self.path.target(state.t), np.repeat(q[None], 2 * k, 0))
+        pot = self.field.evaluator.evaluate(sol.Q).potential
+        pot[~sol.converged] = phi  # no gradient across a failed solve
+        return np.asarray((pot[:k] - pot[k:]) / (2 * h))
+
+    def safety(
+        self, state: ControlState, v: NDArray[np.float64], P: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The safety term: ``v`` changed least so that the barrier condition holds (module doc)."""
+        if self.gains.K_s == 0:
+            return v
+        phi = float(self.field.evaluator.evaluate(state.conf.q).potential[0])
+        if phi >= 0:
+            return v
+        g = self.potential_gradient(state, phi)
+        red = self.field.redundant_index
+        c = P[np.ix_(red, red)] @ g
+        cc = float(c @ c)
+        if cc < 1e-12:
+            return v
+        lam = (-self.gains.K_s * (phi - self.gains.barrier_potential()) - float(c @ v[red])) / cc
+        if lam <= 0:
+            return v
+        out = v.copy()
+        out[red] += lam * c
+        return out
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """Everything a scenario file says about its controllers (validated dataclasses).
+
+    Attributes:
+        gains: ``[controller]``.
+        ga: ``[ga]``.
+        options: ``[controller.NAME]`` tables, by controller name, each built into that
+            controller's config dataclass by the controller itself.
+    """
+
+    gains: Gains = field(default_factory=Gains)
+    ga: GAConfig = field(default_factory=GAConfig)
+    options: dict[str, Any] = field(default_factory=dict)

@@ -14,20 +14,47 @@ null-space motion can follow.
 
 from __future__ import annotations
 
+import itertools
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
-from multipreview.chart import FastChart, RedundancyChart
+from multipreview.config import check_fields, require
 from multipreview.distribution import AMSIPMap, amsip_map
 from multipreview.errors import MultipreviewError
-from multipreview.evaluator import Evaluator, make_evaluator
-from multipreview.fastkin import CONVERGED
+from multipreview.field import ChartField
+from multipreview.kernels.planning import dp_step
 from multipreview.path import HandPath
-from multipreview.preview.base import Controller, ControlOutput, ControlState, Gains
-from multipreview.scenario import Scenario
+from multipreview.preview.base import (
+    Controller,
+    ControllerSettings,
+    ControlOutput,
+    ControlState,
+    Gains,
+)
+
+
+@dataclass(frozen=True)
+class GlobalConfig:
+    """Settings of :class:`GlobalReference` (the scenario's ``[controller.global]`` table).
+
+    Attributes:
+        stage: DP stage interval [s].
+        step_deg: grid step [deg].
+        lead: the plan is followed this far ahead of the current time [s].
+    """
+
+    stage: float = 1.0
+    step_deg: float = 2.0
+    lead: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        require(self.stage > 0, self, "stage", "> 0 [s]", self.stage)
+        require(0 < self.step_deg <= 30, self, "step_deg", "in (0, 30] [deg]", self.step_deg)
+        require(self.lead >= 0, self, "lead", ">= 0 [s]", self.lead)
 
 
 class GlobalPlan(NamedTuple):
@@ -42,6 +69,8 @@ class GlobalPlan(NamedTuple):
         value: the sum of S (the DP optimum).
         maps: the stage maps.
         window: ``(2,)`` reachable cells per stage along each redundant joint.
+        complete: the plan reaches the end of the path (else the scene is infeasible
+            for this branch from this start, on this grid).
     """
 
     times: NDArray[np.float64]
@@ -52,36 +81,26 @@ class GlobalPlan(NamedTuple):
     value: float
     maps: list[AMSIPMap]
     window: NDArray[np.intp]
-
-
-def _box_max(V: NDArray[np.float64], wa: int, wb: int) -> NDArray[np.float64]:
-    """Max of V over the box of half-widths (wa, wb) around each cell (-inf outside)."""
-    P = np.pad(V, ((wa, wa), (wb, wb)), constant_values=-np.inf)
-    M = sliding_window_view(P, 2 * wa + 1, axis=0).max(axis=-1)
-    return np.asarray(sliding_window_view(M, 2 * wb + 1, axis=1).max(axis=-1))
+    complete: bool
 
 
 def branch_maps(
-    chart: RedundancyChart,
-    evaluator: Evaluator,
+    field: ChartField,
     path: HandPath,
     times: NDArray[np.float64],
     q0: NDArray[np.float64],
     step: float,
 ) -> list[AMSIPMap]:
     """Maps of one IK branch at each time, each flooded from the previous map's best cell."""
-    fast = FastChart(chart)
     maps: list[AMSIPMap] = []
     seeds = q0[None, :]
-    red = chart.redundant_index
+    red = field.redundant_index
     for t in times:
         target = path.target(float(t))
         # the first of the previous map's best cells whose configuration continues here
-        Q, status, _ = fast.solve_raw(np.ascontiguousarray(seeds[:, red]), target, seeds)
-        ok = np.flatnonzero(status == CONVERGED)
-        m = amsip_map(
-            chart, evaluator, target, step=step, starts=[Q[ok[0]] if ok.size else seeds[0]]
-        )
+        sol = field.configurations(seeds[:, red], target, seeds)
+        ok = np.flatnonzero(sol.converged)
+        m = amsip_map(field, target, step=step, starts=[sol.Q[ok[0]] if ok.size else seeds[0]])
         maps.append(m)
         if np.isfinite(m.S).any():
             flat = np.argsort(-m.S, axis=None)[:10]
@@ -91,20 +110,50 @@ def branch_maps(
     return maps
 
 
+class PlanInfeasible(MultipreviewError):
+    """The arm's branch has no safe cell at the start: there is no global plan at all."""
+
+
+def _start_values(m0: AMSIPMap, z0: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Stage 0: only the arm's own cell, valued at its S (-inf elsewhere)."""
+    a0 = int(np.argmin(np.abs(m0.q1 - z0[0])))
+    b0 = int(np.argmin(np.abs(m0.q2 - z0[1])))
+    V = np.full(m0.S.shape, -np.inf)
+    if m0.S[a0, b0] > 0:
+        V[a0, b0] = m0.S[a0, b0]
+    return V
+
+
+def _backtrack(
+    values: list[NDArray[np.float64]], backs: list[NDArray[np.intp]]
+) -> NDArray[np.intp]:
+    """``(K, 2)`` the chosen cells, from the best last one through the back pointers."""
+    V = values[-1]
+    last = np.unravel_index(int(np.argmax(V)), V.shape)
+    cells = [(int(last[0]), int(last[1]))]
+    for back in reversed(backs):
+        a, b = cells[-1]
+        cells.append((int(back[a, b, 0]), int(back[a, b, 1])))
+    return np.array(cells[::-1], dtype=np.intp)
+
+
 def plan_global(
-    chart: RedundancyChart,
-    evaluator: Evaluator,
+    field: ChartField,
     path: HandPath,
     q0: NDArray[np.float64],
     stage: float = 1.0,
     step: float = np.radians(2.0),
     maps: list[AMSIPMap] | None = None,
 ) -> GlobalPlan:
-    """Dynamic programming over stage maps: the reachable grid sequence of largest sum of S.
+    """Dynamic programming over stage maps: the safe reachable grid sequence of largest sum of S.
+
+    Stage cells must be safe (S > 0), and so must every move between consecutive
+    stages: within the speed limit, and through safe cells of both stages' maps
+    (:func:`multipreview.kernels.planning.dp_step`). The plan ends early, with
+    ``complete`` False, at the last stage that a safe sequence reaches.
 
     Args:
-        chart: the redundancy chart.
-        evaluator: gives S.
+        field: the chart field.
         path: the hand path (its whole length is planned).
         q0: the initial configuration; stage 0 is its cell.
         stage: stage interval [s].
@@ -112,45 +161,36 @@ def plan_global(
         maps: precomputed stage maps (from :func:`branch_maps`), else computed here.
 
     Raises:
-        MultipreviewError: no sequence of feasible cells exists.
+        PlanInfeasible: the arm's own cell at t = 0 is not safe.
     """
-    times = np.arange(0.0, path.duration + 1e-9, stage)
-    maps = maps or branch_maps(chart, evaluator, path, times, q0, step)
-    empty = [k for k, m in enumerate(maps) if not np.isfinite(m.S).any()]
-    if empty:  # the branch ends: plan up to the last stage with a feasible cell
-        times, maps = times[: empty[0]], maps[: empty[0]]
-    if len(maps) == 0:
-        raise MultipreviewError("no feasible cell at t = 0 on the arm's branch: no global plan")
-    vmax = chart.robot.velocity_limit[chart.redundant_index]
+    all_times = np.arange(0.0, path.duration + 1e-9, stage)
+    maps = maps or branch_maps(field, path, all_times, q0, step)
+    vmax = field.robot.velocity_limit[field.redundant_index]
     # the speed limit over one stage, plus one cell for snapping to the grid
     window = np.ceil(vmax * stage / step).astype(np.intp) + 1
-    m0 = maps[0]
-    z0 = q0[chart.redundant_index]
-    a0 = int(np.argmin(np.abs(m0.q1 - z0[0])))
-    b0 = int(np.argmin(np.abs(m0.q2 - z0[1])))
-    V = np.full(m0.S.shape, -np.inf)
-    V[a0, b0] = m0.S[a0, b0] if np.isfinite(m0.S[a0, b0]) else 0.0
-    values = [V]
-    for m in maps[1:]:
-        V = m.S + _box_max(V, int(window[0]), int(window[1]))
-        values.append(V)
+    V = _start_values(maps[0], q0[field.redundant_index])
     if not np.isfinite(V).any():
-        raise MultipreviewError("no sequence of feasible cells along the path: no global plan")
-    last = np.unravel_index(int(np.argmax(V)), V.shape)
-    cells: list[tuple[int, int]] = [(int(last[0]), int(last[1]))]
-    for V_prev in reversed(values[:-1]):
-        a, b = cells[-1]
-        wa, wb = int(window[0]), int(window[1])
-        lo_a, lo_b = max(0, a - wa), max(0, b - wb)
-        box = V_prev[lo_a : a + wa + 1, lo_b : b + wb + 1]
-        i, j = np.unravel_index(int(np.argmax(box)), box.shape)
-        cells.append((lo_a + int(i), lo_b + int(j)))
-    cells = cells[::-1]
-    C = np.array(cells, dtype=np.intp)
-    Z = np.array([[m.q1[a], m.q2[b]] for m, (a, b) in zip(maps, cells, strict=True)])
-    Q = np.array([m.Q[a, b] for m, (a, b) in zip(maps, cells, strict=True)])
-    S = np.array([m.S[a, b] for m, (a, b) in zip(maps, cells, strict=True)])
-    return GlobalPlan(times, C, Z, Q, S, float(values[-1][cells[-1]]), maps, window)
+        raise PlanInfeasible("the arm's own cell at t = 0 is not safe (S <= 0): no global plan")
+    values, backs = [V], []
+    for m_prev, m in itertools.pairwise(maps):
+        V_next = np.empty_like(V)
+        back = np.empty((*V.shape, 2), dtype=np.intp)
+        dp_step(V, m.S, m_prev.S > 0, m.S > 0, int(window[0]), int(window[1]), V_next, back)
+        if not np.isfinite(V_next).any():
+            break
+        V = V_next
+        values.append(V)
+        backs.append(back)
+    cells = _backtrack(values, backs)
+    K = len(values)
+    used = maps[:K]
+    Z = np.array([[m.q1[a], m.q2[b]] for m, (a, b) in zip(used, cells, strict=True)])
+    Q = np.array([m.Q[a, b] for m, (a, b) in zip(used, cells, strict=True)])
+    S = np.array([m.S[a, b] for m, (a, b) in zip(used, cells, strict=True)])
+    return GlobalPlan(
+        all_times[:K], cells, Z, Q, S, float(values[-1][tuple(cells[-1])]), used, window,
+        K == len(all_times),
+    )  # fmt: skip
 
 
 class GlobalReference(Controller):
@@ -160,45 +200,49 @@ class GlobalReference(Controller):
 
     def __init__(
         self,
-        scenario: Scenario,
+        path: HandPath,
+        field: ChartField,
         gains: Gains | None = None,
-        stage: float = 1.0,
-        step_deg: float = 2.0,
-        lead: float = 0.5,
+        config: GlobalConfig | None = None,
     ) -> None:
-        """Args: stage: DP stage interval [s]; step_deg: grid step [deg]; lead: [s]."""
-        super().__init__(scenario, gains)
-        self.stage, self.grid_step, self.lead = stage, np.radians(step_deg), lead
-        self.evaluator = make_evaluator(self.robot, self.task, scenario.scene, "fast")
+        """Args: path, field, gains: see :class:`Controller`; config: stage, grid, lead."""
+        super().__init__(path, field, gains)
+        self.config = config or GlobalConfig()
         self.plan: GlobalPlan | None = None
 
-    def reset(self, state: ControlState) -> None:
+    @classmethod
+    def from_settings(
+        cls, path: HandPath, field: ChartField, settings: ControllerSettings
+    ) -> GlobalReference:
+        """Build with the ``[controller.global]`` settings."""
+        return cls(path, field, settings.gains, settings.options.get("global"))
+
+    def prepare(self, state: ControlState) -> None:
         """Plan the whole path from the current configuration."""
         self.plan = plan_global(
-            self.chart,
-            self.evaluator,
-            self.scenario.path,
+            self.field,
+            self.path,
             np.asarray(state.conf.q),
-            self.stage,
-            self.grid_step,
+            self.config.stage,
+            np.radians(self.config.step_deg),
         )
 
     def reference(self, state: ControlState) -> ControlOutput:
         """The plan's redundant values at ``t + lead``."""
         if self.plan is None:
-            self.reset(state)
+            self.prepare(state)
         assert self.plan is not None
         q = np.asarray(state.conf.q)
-        if state.t > self.plan.times[-1] + 1e-9 and state.t < self.scenario.duration:
+        if state.t > self.plan.times[-1] + 1e-9 and state.t < self.path.duration:
             return ControlOutput(
                 q.copy(),
-                stop=f"the global plan ends at t = {self.plan.times[-1]:.2f} s: no feasible cell "
-                "on the arm's branch after it",
+                stop=f"infeasible: the global plan ends at t = {self.plan.times[-1]:.2f} s; no "
+                "safe cell reached by a safe move on the arm's branch after it",
             )  # fmt: skip
-        tt = min(state.t + self.lead, float(self.plan.times[-1]))
+        tt = min(state.t + self.config.lead, float(self.plan.times[-1]))
         z = np.array([np.interp(tt, self.plan.times, self.plan.Z[:, k]) for k in range(2)])
         q_ref = q.copy()
-        q_ref[self.chart.redundant_index] = z
+        q_ref[self.field.redundant_index] = z
         k = int(np.searchsorted(self.plan.times, tt))
         k = min(k, len(self.plan.times) - 1)
         return ControlOutput(q_ref, self.plan.Q[k : k + 1], np.array([k]), self.plan.S[k : k + 1])

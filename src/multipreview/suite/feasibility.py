@@ -2,9 +2,10 @@
 
 A scenario is ``feasible`` when the offline dynamic programme of
 :func:`multipreview.preview.global_reference.plan_global` (stage 1 s, grid 2 deg)
-finds a sequence of safe cells (S > 0) on the arm's branch to the end of the path;
-``infeasible`` when it raises (no feasible cell), ends early, or only passes through
-cells with S <= 0; ``unknown`` when it does not finish within the time-out (it runs
+finds a sequence of safe cells (S > 0), joined by safe moves within the speed limits,
+on the arm's branch to the end of the path (``plan.complete``); ``infeasible`` when it
+raises (the start's cell is not safe, or q(0) is not found) or ends early;
+``unknown`` when it does not finish within the time-out (it runs
 in a child process, which is then ended). The label is stored beside the scenario
 as ``NAME.label.json`` with its reason.
 """
@@ -18,8 +19,6 @@ from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
-
-import numpy as np
 
 from multipreview.errors import MultipreviewError
 from multipreview.suite import SuiteError
@@ -48,25 +47,19 @@ def plan_outcome(scenario_file: str) -> tuple[LabelName, str]:
     The one place that uses the planner (the lead adapts it when the planner gains
     move checks).
     """
-    from multipreview.evaluator import make_evaluator
     from multipreview.preview.global_reference import plan_global
     from multipreview.scenario import load_scenario
 
     scen = load_scenario(scenario_file)
-    ev = make_evaluator(scen.robot, scen.task, scen.scene, "fast")
     try:
-        plan = plan_global(scen.chart(), ev, scen.path, scen.initial_configuration)
+        plan = plan_global(scen.field(), scen.path, scen.initial_configuration)
     except MultipreviewError as exc:
         return "infeasible", f"no global plan: {exc}"
-    last = float(np.arange(0.0, scen.duration + 1e-9, 1.0)[-1])
-    if plan.times[-1] < last - 1e-9:
+    if not plan.complete:
         return "infeasible", (
             f"the global plan ends at t = {plan.times[-1]:.1f} s of {scen.duration:.1f} s: "
-            "no feasible cell on the arm's branch after it"
+            "no safe move to a safe cell on the arm's branch after it"
         )
-    if not np.all(plan.S > 0):
-        k = int(np.argmin(plan.S))
-        return "infeasible", f"the best plan has S = {plan.S[k]:.3g} <= 0 at t = {plan.times[k]} s"
     return "feasible", f"global plan to t = {plan.times[-1]:.1f} s, min S {plan.S.min():.4f}"
 
 

@@ -65,10 +65,15 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.chart import FastChart, RedundancyChart, solve_task, task_residual_jacobian
+from multipreview.chart import (
+    FastChart,
+    IKStatus,
+    RedundancyChart,
+    solve_task,
+    task_residual_jacobian,
+)
 from multipreview.errors import MultipreviewError, choices
 from multipreview.evaluator import make_evaluator
-from multipreview.fastkin import CONVERGED
 from multipreview.kinematics import Configuration, TaskSpace
 from multipreview.path import HandPath, parse_path
 from multipreview.robot import Robot, load_robot
@@ -354,8 +359,8 @@ def _check_chart(
     chart = FastChart(RedundancyChart(robot, task, redundant, home=Q[0]))
     red = chart.chart.redundant_index
     Z = Q[0][red] + np.radians(2.0) * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])
-    _, status, _ = chart.solve_raw(Z, path.target(0.0), np.repeat(Q[:1], 4, axis=0))
-    if np.any(status != CONVERGED):
+    status = chart.solve_raw(Z, path.target(0.0), np.repeat(Q[:1], 4, axis=0))[1]
+    if np.any(status != IKStatus.CONVERGED):
         raise Rejected("chart")
 
 

@@ -48,29 +48,28 @@ def run_one(
 
     Args:
         scenario_file: the scenario TOML (or a shipped name).
-        controller: a name in :data:`multipreview.preview.CONTROLLERS`.
-        seed: the GA seed (for controllers that take ``ga=``).
-        duration: simulated time [s] (default: the path's).
+        controller: a name of :func:`multipreview.preview.registry.available_controllers`
+            (ours, and the peers when their extra is installed).
+        seed: the GA seed (the scenario's ``[ga]`` seed replaced).
+        duration: simulated time [s] (default: the scenario's ``[simulation]``, else the
+            path's); the period and tracking tolerance are the scenario's.
     """
-    import inspect
+    import dataclasses
 
     t0 = time.perf_counter()
     row: dict[str, Any] = {"scenario": scenario_stem(scenario_file), "robot": "",
                            "controller": controller, "seed": seed, "error": ""}  # fmt: skip
     try:
-        from multipreview.ga import GAConfig
-        from multipreview.preview import CONTROLLERS
         from multipreview.scenario import load_scenario
-        from multipreview.simulation import SimulationConfig, simulate
+        from multipreview.simulation import simulate
 
         scen = load_scenario(scenario_file)
         row["robot"] = scen.robot.name
-        if controller not in CONTROLLERS:
-            raise SuiteError(f"unknown controller {controller!r}; controllers: {list(CONTROLLERS)}")
-        cls = CONTROLLERS[controller]
-        takes_ga = "ga" in inspect.signature(cls).parameters
-        ctrl = cls(scen, ga=GAConfig(seed=seed)) if takes_ga else cls(scen)  # type: ignore[call-arg]
-        run = simulate(scen, ctrl, SimulationConfig(duration=duration))
+        ctrl = scen.controller(controller, seed=seed)
+        config = scen.simulation
+        if duration is not None:
+            config = dataclasses.replace(config, duration=duration)
+        run = simulate(scen, ctrl, config)
         summary = run.summary()
         row.update({k: summary[k] for k in _SUMMARY_KEYS})
     except Exception as exc:  # recorded in the row: one failed run does not stop a sweep
@@ -113,13 +112,17 @@ def make_jobs(
         SuiteError: no scenarios, controllers or seeds, an unknown controller, or two
             scenario files with the same name.
     """
-    from multipreview.preview import CONTROLLERS
+    from multipreview.preview.registry import available_controllers, missing_hint
 
     if not scenarios or not controllers or not seeds:
         raise SuiteError("a sweep needs scenarios, --controllers and --seeds")
-    unknown = [c for c in controllers if c not in CONTROLLERS]
+    known = available_controllers()
+    unknown = [c for c in controllers if c not in known]
     if unknown:
-        raise SuiteError(f"unknown controller(s) {unknown}; controllers are: {list(CONTROLLERS)}")
+        raise SuiteError(
+            f"unknown controller(s) {unknown}; controllers are: {list(known)}"
+            + missing_hint(unknown)
+        )
     stems: dict[str, str] = {}
     for f in scenarios:
         other = stems.setdefault(scenario_stem(f), f)
