@@ -101,3 +101,19 @@ def test_report_reads_labels_stored_after_the_sweep(tmp_path):
     doc = build_report(tmp_path)
     assert doc["controllers"]["MultiPreview"]["feasible_runs"] == 1
     assert doc["label_reasons"] == {"a": {"label": "feasible", "reason": "plan"}}
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--duration", "nan"], "--duration: must be a finite number > 0"),
+        (["--duration", "-1"], "--duration: must be a finite number > 0"),
+        (["--workers", "0"], "--workers: must be >= 1"),
+        (["--seeds", "-1"], "--seeds: seeds must be integers >= 0"),
+    ],
+)
+def test_sweep_arguments_are_checked_before_any_work(tmp_path, capsys, extra, message):
+    argv = ["sweep", "planar4", "--controllers", "NoPreview", "--out", str(tmp_path / "o")]
+    assert main(argv + extra) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

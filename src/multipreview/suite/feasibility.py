@@ -153,7 +153,15 @@ def label_suite(
 
     Returns:
         The new labels by file (None where one existed and was kept).
+
+    Raises:
+        SuiteError: a time-out that is not a finite number > 0 [s], or workers < 1.
     """
+    if not (timeout_s > 0 and timeout_s < float("inf")) or workers < 1:
+        raise SuiteError(
+            f"--timeout must be a finite number > 0 [s] and --workers >= 1, got {timeout_s}, "
+            f"{workers}"
+        )
 
     def one(f: str | Path) -> Label | None:
         if not force and label_path(f).is_file():

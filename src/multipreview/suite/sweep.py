@@ -249,6 +249,24 @@ def _result(get: Callable[[], dict[str, Any]], job: Job) -> dict[str, Any]:
                 "wall_s": float("nan")}  # fmt: skip
 
 
+def _check_sweep_arguments(
+    seeds: Sequence[int], workers: int | None, duration: float | None
+) -> None:
+    """Check the numbers before any work.
+
+    Raises:
+        SuiteError: a negative or non-integer seed, workers < 1, or a duration that is
+            not a finite number > 0 [s].
+    """
+    bad = [s for s in seeds if isinstance(s, bool) or not isinstance(s, int) or s < 0]
+    if bad:
+        raise SuiteError(f"--seeds: seeds must be integers >= 0, got {bad}")
+    if workers is not None and not workers >= 1:
+        raise SuiteError(f"--workers: must be >= 1, got {workers}")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise SuiteError(f"--duration: must be a finite number > 0 [s], got {duration}")
+
+
 def _resolve(spec: str) -> str:
     """A scenario file's absolute path (a shipped name's file; else the spec unchanged)."""
     from multipreview.scenario import builtin_scenarios
@@ -284,6 +302,7 @@ def run_sweep(
     """
     from tqdm import tqdm
 
+    _check_sweep_arguments(seeds, workers, duration)
     t0 = time.perf_counter()
     files = [_resolve(f) for f in scenarios]
     jobs = make_jobs(files, controllers, seeds)
