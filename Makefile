@@ -61,7 +61,7 @@ figures-peers: $(VENV)/.installed-dev
 # the unlabelled ones with the global reference, sweep three controllers on a local pool
 # (resumable: run it again after an interruption) and write out/suite/report.md.
 SUITE_ROBOTS ?= pa10 planar4 panda
-SUITE_N ?= 30
+SUITE_N ?= 45
 SUITE_OUT ?= out/suite
 SUITE_CONTROLLERS ?= NoPreview,SinglePreview,MultiPreview
 SUITE_SCENES = $(addprefix suites/generated/,$(SUITE_ROBOTS)) suites/designed/list.txt
