@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test lint typecheck pytest clean urdf figures figures-peers
+.PHONY: demo test lint typecheck pytest clean urdf figures figures-peers suite
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -14,7 +14,7 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 	touch $@
 
 $(VENV)/.installed-dev: $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e '.[dev,peers]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,peers,cluster]'
 	touch $@ $(VENV)/.installed
 
 # The paper's comparison on the PA10 (Sec. 6): four controllers, figures, summary.
@@ -56,3 +56,20 @@ figures-peers: $(VENV)/.installed-dev
 	$(BIN)/multipreview $(PEER_RUN) docs/peers/pa10-box.toml --out out/peers/pa10-box
 	$(BIN)/python -m multipreview.peers.figure docs/peers/peers.png out/peers/pa10-paper out/peers/planar4 out/peers/pa10-box=docs/peers/pa10-box_scene.toml
 	for s in pa10-paper planar4 pa10-box; do cp out/peers/$$s/summary.md docs/peers/$$s.md; cp out/peers/$$s/summary.json docs/peers/$$s.json; done
+
+# The shipped scenario suite (suites/): generate the scenes if missing (fixed seeds), label
+# the unlabelled ones with the global reference, sweep three controllers on a local pool
+# (resumable: run it again after an interruption) and write out/suite/report.md.
+SUITE_ROBOTS ?= pa10 planar4 panda
+SUITE_N ?= 45
+SUITE_OUT ?= out/suite
+SUITE_CONTROLLERS ?= NoPreview,SinglePreview,MultiPreview
+SUITE_SCENES = $(addprefix suites/generated/,$(SUITE_ROBOTS)) suites/designed/list.txt
+suite: $(VENV)/.installed-dev
+	for r in $(SUITE_ROBOTS); do test -f suites/generated/$$r/generation.json || \
+		$(BIN)/multipreview suite generate --robot $$r --n $(SUITE_N) --seed 0 \
+		--out suites/generated/$$r || exit 1; done
+	$(BIN)/multipreview suite label $(SUITE_SCENES) --timeout 300
+	$(BIN)/multipreview sweep $(SUITE_SCENES) --controllers $(SUITE_CONTROLLERS) \
+		--seeds 0 --out $(SUITE_OUT)
+	$(BIN)/multipreview report $(SUITE_OUT)

@@ -487,6 +487,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_map)
     _add_compare_parser(sub)
     _add_view_parser(sub)
+    from multipreview.suite.cli import add_suite_commands
+
+    add_suite_commands(sub)  # suite generate / suite label, sweep, report
     return parser
 
 
