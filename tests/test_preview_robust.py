@@ -21,6 +21,7 @@ from multipreview.preview import (
     PreviewConfig,
 )
 from multipreview.preview.global_reference import plan_global
+from multipreview.preview.transition import TransitionCheck, TransitionConfig
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
@@ -63,11 +64,14 @@ def moves(scen, ctrl, state, stages):
 def test_certified_check_rejects_a_colliding_move_the_three_point_check_accepts(paper):
     scen, ctrl, state, stages = paper
     fractions = np.linspace(0.0, 1.0, 201)
+    # first points 90 degrees apart: only the certification can find what lies between
+    coarse = TransitionCheck(ctrl._field, ctrl.path, ctrl.gains.K_v, TransitionConfig(90.0))
     found = 0
     for q_a, t_a, q_b, t_b in moves(scen, ctrl, state, stages):
         brute = bool(np.all(ctrl.transitions.distances_along(q_a, t_a, q_b, t_b, fractions) > 0))
         new = ctrl.transitions.safe(q_a, t_a, q_b, t_b)
         assert brute or not new  # conservative: certified safe => safe at 201 points
+        assert brute or not coarse.safe(q_a, t_a, q_b, t_b)
         if three_point_check(ctrl, q_a, t_a, q_b, t_b) and not brute:
             found += 1
             assert not new
