@@ -218,3 +218,29 @@ def test_the_null_space_term_pulls_the_redundant_joints_to_a_safe_reference():
     gap = np.abs(run.q[:, :2] - z_ref).max(axis=1)
     assert gap[-1] < 0.6 * gap[0] and gap.min() < 0.1 * gap[0]
     assert np.all(np.diff(gap[:50]) < 0)  # closing in from the start
+
+
+def test_with_no_safe_sequence_the_controller_falls_back_or_stops(tmp_path):
+    scene = tmp_path / "blocked.toml"
+    scene.write_text(
+        "safety_distance = 0.08\n"
+        '[[shapes]]\nname = "target"\ntype = "box"\nsize = [0.3, 1.2, 0.2]\n'
+        "xyz = [1.05, 0.0, 0.0]\n"
+        '[[shapes]]\nname = "wall"\ntype = "box"\nsize = [0.7, 0.5, 0.2]\nxyz = [0.85, 0.5, 0.0]\n'
+    )
+    text = (SCENARIOS / "planar4.toml").read_text().replace('file = "planar4"', f'file = "{scene}"')
+    runs = {}
+    end = None
+    for policy in ("stop", "local"):
+        path = tmp_path / f"{policy}.toml"
+        path.write_text(text + f'\n[controller.preview]\non_no_sequence = "{policy}"\n')
+        scen = load_scenario(path)
+        cfg = None if end is None else SimulationConfig(duration=end + 1.0)
+        runs[policy] = simulate(scen, scen.controller("SinglePreview"), cfg)
+        end = float(runs[policy].t[-1])
+    stop = next(e for e in runs["stop"].events if e["kind"] == "safe_stop")
+    assert stop["reason"].startswith("no safe reachable sequence")
+    falls = [e for e in runs["local"].events if e["kind"] == "fallback"]
+    assert falls and falls[0]["t"] == pytest.approx(stop["t"])
+    assert runs["local"].t[-1] > runs["stop"].t[-1]  # the local method carries on
+    assert np.all(runs["local"].S[:-1] > 0)

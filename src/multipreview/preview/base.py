@@ -93,6 +93,8 @@ class ControlOutput:
         sequence: ``(p,)`` chosen peak index at each future time (-1: none).
         sequence_S: ``(p,)`` S of the chosen members.
         stop: a reason to stop the hand safely, or "" to go on.
+        fallback: why this step fell back to the local method, or "" (recorded by the
+            simulation as a ``fallback`` event when an episode starts).
         dq_task: ``(nq,)`` the hand part ``J_n^+ dr_nd`` of ``dq``.
         dq_null: ``(nq,)`` the null-space part of ``dq``.
     """
@@ -102,6 +104,7 @@ class ControlOutput:
     sequence: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     sequence_S: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     stop: str = ""
+    fallback: str = ""
     dq_task: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     dq_null: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 

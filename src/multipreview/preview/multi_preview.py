@@ -37,11 +37,15 @@ from multipreview.preview.base import (
     ControlState,
     Gains,
 )
+from multipreview.preview.no_preview import NoPreviewConfig
 from multipreview.preview.sequence import SequenceChoice, select_sequence
 from multipreview.preview.transition import TransitionCheck, TransitionConfig
 
 #: Reference blends: the first member of the chosen sequence, or the weighted mean.
 BLENDS = ("first", "mean")
+
+#: With no safe sequence: fall back to the local method for the period, or stop the hand.
+NO_SEQUENCE = ("local", "stop")
 
 
 @dataclass(frozen=True)
@@ -63,6 +67,9 @@ class PreviewConfig:
             (0: straight moves only).
         max_step_deg: transition check, first spacing [deg] (:class:`TransitionConfig`).
         min_step_deg: transition check, finest spacing [deg].
+        on_no_sequence: ``"local"``: with no safe sequence, steer this period as the
+            local method does (NoPreview's gradient, the safety term and the monitor
+            still acting) and record a ``fallback`` event; ``"stop"``: stop the hand.
     """
 
     previews: int = 3
@@ -76,6 +83,7 @@ class PreviewConfig:
     waypoints: int = 4
     max_step_deg: float = 5.0
     min_step_deg: float = 0.25
+    on_no_sequence: str = "local"
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -85,6 +93,8 @@ class PreviewConfig:
         require(self.candidates >= 1, self, "candidates", ">= 1", self.candidates)
         require(self.reevaluate_every >= 1, self, "reevaluate_every", ">= 1", self.reevaluate_every)
         require(self.blend in BLENDS, self, "blend", f"one of {BLENDS}", self.blend)
+        ok = self.on_no_sequence in NO_SEQUENCE
+        require(ok, self, "on_no_sequence", f"one of {NO_SEQUENCE}", self.on_no_sequence)
         require(
             self.shape_tolerance >= 0, self, "shape_tolerance", ">= 0 [m]", self.shape_tolerance
         )
@@ -92,7 +102,7 @@ class PreviewConfig:
         self.transition_config()  # validates the check's resolution
         if self.weights is not None:
             w = np.asarray(self.weights, dtype=float)
-            ok = w.shape == (self.previews,) and np.all(w >= 0) and abs(w.sum() - 1.0) <= 1e-9
+            ok = bool(w.shape == (self.previews,) and np.all(w >= 0) and abs(w.sum() - 1) <= 1e-9)
             require(
                 bool(ok),
                 self,
@@ -161,6 +171,7 @@ class MultiPreview(Controller):
         gains: Gains | None = None,
         config: PreviewConfig | None = None,
         ga: GAConfig | None = None,
+        local: NoPreviewConfig | None = None,
     ) -> None:
         """Set up the p GAs.
 
@@ -170,9 +181,11 @@ class MultiPreview(Controller):
             gains: control gains.
             config: preview settings (p, T, weights, blend, ...).
             ga: GA parameters (seed i is added for the i-th GA).
+            local: the local method's settings, for the fallback.
         """
         super().__init__(path, field, gains)
         self.config = config or PreviewConfig()
+        self.local = local or NoPreviewConfig()
         cfg = ga or GAConfig()
         self.previews, self.interval = self.config.previews, self.config.interval
         self.weights = self.config.weight_vector()
@@ -194,8 +207,11 @@ class MultiPreview(Controller):
     def from_settings(
         cls, path: HandPath, field: ChartField, settings: ControllerSettings
     ) -> MultiPreview:
-        """Build with the ``[controller.preview]`` and ``[ga]`` settings."""
-        return cls(path, field, settings.gains, settings.options.get("preview"), settings.ga)
+        """Build with the ``[controller.preview]``, ``[ga]``, ``[controller.no_preview]`` tables."""
+        opts = settings.options
+        return cls(
+            path, field, settings.gains, opts.get("preview"), settings.ga, opts.get("no_preview")
+        )
 
     def future_times(self, t: float) -> NDArray[np.float64]:
         """``t_i* = t + i T``, i = 1..p."""
@@ -353,7 +369,8 @@ class SinglePreview(MultiPreview):
         gains: Gains | None = None,
         config: PreviewConfig | None = None,
         ga: GAConfig | None = None,
+        local: NoPreviewConfig | None = None,
     ) -> None:
         """As :class:`MultiPreview` with p = 1 (``config.previews`` and weights ignored)."""
         cfg = dataclasses.replace(config or PreviewConfig(), previews=1, weights=None)
-        super().__init__(path, field, gains, cfg, ga)
+        super().__init__(path, field, gains, cfg, ga, local)

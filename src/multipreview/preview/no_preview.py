@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from multipreview.config import check_fields, require
 from multipreview.field import ChartField
@@ -66,14 +67,25 @@ class NoPreview(Controller):
 
     def reference(self, state: ControlState) -> ControlOutput:
         """``q_ref = q + gain * grad_z S`` (zero where a difference point is infeasible)."""
-        q = np.asarray(state.conf.q)
-        red = self.field.redundant_index
-        z = q[red]
-        k, h = z.size, self.config.h
-        Z = np.concatenate([z + h * np.eye(k), z - h * np.eye(k)])
-        S = self.field.solve_from(Z, self.path.target(state.t), q).S
-        grad = (S[:k] - S[k:]) / (2 * h)
-        grad[~np.isfinite(grad)] = 0.0
-        q_ref = q.copy()
-        q_ref[red] += self.config.gain * grad
-        return ControlOutput(q_ref)
+        return ControlOutput(gradient_reference(self.field, self.path, state, self.config))
+
+
+def gradient_reference(
+    field: ChartField, path: HandPath, state: ControlState, config: NoPreviewConfig
+) -> NDArray[np.float64]:
+    """The local method's ``q_ref = q + gain * grad_z S`` at the current target.
+
+    The gradient is taken along the chart by central differences; a difference whose
+    points are not both feasible counts as zero.
+    """
+    q = np.asarray(state.conf.q)
+    red = field.redundant_index
+    z = q[red]
+    k, h = z.size, config.h
+    Z = np.concatenate([z + h * np.eye(k), z - h * np.eye(k)])
+    S = field.solve_from(Z, path.target(state.t), q).S
+    both = np.isfinite(S[:k]) & np.isfinite(S[k:])
+    grad = np.where(both, (S[:k] - np.where(both, S[k:], 0.0)) / (2 * h), 0.0)
+    q_ref = q.copy()
+    q_ref[red] += config.gain * grad
+    return q_ref

@@ -174,7 +174,7 @@ def simulate(
     controller.reset(q, 0.0)
     rec = _Recorder()
     bar = _progress(progress, steps + 1, f"{scenario.name}: {controller.name}")
-    was_colliding = False
+    was_colliding = was_falling_back = False
     pos_rows = controller.task.rows < 3
     for k in range(steps + 1):
         t = k * cfg.period
@@ -198,6 +198,9 @@ def simulate(
         )  # fmt: skip
         if bar is not None:
             bar.update(1)
+        if out.fallback and not was_falling_back:
+            rec.events.append({"kind": "fallback", "t": t, "reason": out.fallback})
+        was_falling_back = bool(out.fallback)
         if out.stop:
             rec.events.append({"kind": "safe_stop", "t": t, "reason": out.stop})
             break
