@@ -41,6 +41,11 @@ from multipreview.field import ChartField
 from multipreview.path import HandPath
 from multipreview.robot import Robot
 
+#: Smallest fraction of a move between two checked points: a segment whose solved
+#: configurations still differ by more than the finest step there straddles a jump of
+#: the chart between inverse-kinematics branches, which halving never closes.
+MIN_FRACTION = 1e-4
+
 
 @dataclass(frozen=True)
 class TransitionConfig:
@@ -207,7 +212,8 @@ class TransitionCheck:
             bad = np.flatnonzero(d[:-1] + d[1:] <= dQ @ self.radii)
             if bad.size == 0:
                 return MoveCheck(True, True, self.rows - rows0, float(np.min(d)))
-            if np.any(dQ[bad].max(axis=1) < finest):
+            stuck = np.any(f[bad + 1] - f[bad] < MIN_FRACTION)  # a jump between IK branches
+            if stuck or np.any(dQ[bad].max(axis=1) < finest):
                 return MoveCheck(False, True, self.rows - rows0, float(np.min(d)))
             mid = 0.5 * (f[bad] + f[bad + 1])
             Qm, dm = self._solve(mid, q_a, q_b, t_a, t_b)
