@@ -37,7 +37,7 @@ from multipreview.preview.base import (
     ControlState,
     Gains,
 )
-from multipreview.preview.no_preview import NoPreviewConfig
+from multipreview.preview.no_preview import NoPreviewConfig, gradient_reference
 from multipreview.preview.sequence import SequenceChoice, select_sequence
 from multipreview.preview.transition import TransitionCheck, TransitionConfig
 
@@ -338,12 +338,16 @@ class MultiPreview(Controller):
             imaginary = np.array(
                 [s.candidates[0].q if s.candidates else q * np.nan for s in stages]
             )
+            reason = f"no safe reachable sequence of imaginary manipulators at t = {state.t:.2f} s"
+            local = self.config.on_no_sequence == "local"
+            q_ref = gradient_reference(self.field, self.path, state, self.local) if local else q
             return ControlOutput(
-                q.copy(),
+                q_ref.copy(),
                 imaginary,
                 np.full(self.previews, -1),
                 np.full(self.previews, np.nan),
-                stop=f"no safe reachable sequence of imaginary manipulators at t = {state.t:.2f} s",
+                stop="" if local else reason,
+                fallback=reason if local else "",
             )
         seq = list(choice.indices)
         chosen = np.array([stages[i].candidates[j].q for i, j in enumerate(seq)])
