@@ -28,3 +28,30 @@ def assert_close(actual: ArrayLike, expected: ArrayLike, tol: float, what: str =
     assert a.shape == e.shape, f"{what}: shape {a.shape} != {e.shape}"
     err = float(np.max(np.abs(a - e))) if a.size else 0.0
     assert err <= tol, f"{what}: max error {err:.3e} > {tol:.1e}"
+
+
+def blocked_planar_scenario(tmp_path, extra: str = "", name: str = "blocked-scenario.toml"):
+    """planar4's scenario with a wall across the upper path (no safe way past it there).
+
+    Args:
+        tmp_path: where to write the scene and scenario files.
+        extra: TOML appended to the scenario (e.g. a ``[controller.preview]`` table).
+        name: the scenario file's name.
+
+    Returns:
+        The scenario file's path.
+    """
+    from pathlib import Path
+
+    scene = Path(tmp_path) / "blocked.toml"
+    scene.write_text(
+        "safety_distance = 0.08\n"
+        '[[shapes]]\nname = "target"\ntype = "box"\nsize = [0.3, 1.2, 0.2]\n'
+        "xyz = [1.05, 0.0, 0.0]\n"
+        '[[shapes]]\nname = "wall"\ntype = "box"\nsize = [0.7, 0.5, 0.2]\nxyz = [0.85, 0.5, 0.0]\n'
+    )
+    scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    text = (scenarios / "planar4.toml").read_text().replace('file = "planar4"', f'file = "{scene}"')
+    path = Path(tmp_path) / name
+    path.write_text(text + "\n" + extra)
+    return path

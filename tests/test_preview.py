@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from helpers import blocked_planar_scenario
 from multipreview.cli import main
 from multipreview.kinematics import Configuration
 from multipreview.preview import (
@@ -86,16 +87,7 @@ def test_global_reference_bounds_the_online_controllers(planar):
 
 
 def test_unavoidable_collision_ends_in_a_safe_stop(tmp_path):
-    scene = tmp_path / "blocked.toml"
-    scene.write_text(
-        "safety_distance = 0.08\n"
-        '[[shapes]]\nname = "target"\ntype = "box"\nsize = [0.3, 1.2, 0.2]\n'
-        "xyz = [1.05, 0.0, 0.0]\n"
-        '[[shapes]]\nname = "wall"\ntype = "box"\nsize = [0.7, 0.5, 0.2]\nxyz = [0.85, 0.5, 0.0]\n'
-    )
-    text = (SCENARIOS / "planar4.toml").read_text().replace('file = "planar4"', f'file = "{scene}"')
-    path = tmp_path / "blocked-scenario.toml"
-    path.write_text(text + '\n[controller.preview]\non_no_sequence = "stop"\n')
+    path = blocked_planar_scenario(tmp_path, '[controller.preview]\non_no_sequence = "stop"\n')
     scen = load_scenario(path)
     run = simulate(scen, scen.controller("SinglePreview"))
     summary = run.summary()

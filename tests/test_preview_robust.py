@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from helpers import blocked_planar_scenario
 from multipreview.ga import Peak
 from multipreview.kernels.planning import dp_step
 from multipreview.kinematics import Configuration
@@ -162,16 +163,7 @@ def test_dp_step_does_not_jump_across_an_unsafe_wall():
 
 
 def test_global_reference_calls_a_blocked_scene_infeasible(tmp_path):
-    scene = tmp_path / "blocked.toml"
-    scene.write_text(
-        "safety_distance = 0.08\n"
-        '[[shapes]]\nname = "target"\ntype = "box"\nsize = [0.3, 1.2, 0.2]\n'
-        "xyz = [1.05, 0.0, 0.0]\n"
-        '[[shapes]]\nname = "wall"\ntype = "box"\nsize = [0.7, 0.5, 0.2]\nxyz = [0.85, 0.5, 0.0]\n'
-    )
-    text = (SCENARIOS / "planar4.toml").read_text().replace('file = "planar4"', f'file = "{scene}"')
-    path = tmp_path / "blocked-scenario.toml"
-    path.write_text(text)
+    path = blocked_planar_scenario(tmp_path)
     scen = load_scenario(path)
     field = scen.field()
     plan = plan_global(field, scen.path, scen.initial_configuration, 1.0, np.radians(4.0))
@@ -221,19 +213,11 @@ def test_the_null_space_term_pulls_the_redundant_joints_to_a_safe_reference():
 
 
 def test_with_no_safe_sequence_the_controller_falls_back_or_stops(tmp_path):
-    scene = tmp_path / "blocked.toml"
-    scene.write_text(
-        "safety_distance = 0.08\n"
-        '[[shapes]]\nname = "target"\ntype = "box"\nsize = [0.3, 1.2, 0.2]\n'
-        "xyz = [1.05, 0.0, 0.0]\n"
-        '[[shapes]]\nname = "wall"\ntype = "box"\nsize = [0.7, 0.5, 0.2]\nxyz = [0.85, 0.5, 0.0]\n'
-    )
-    text = (SCENARIOS / "planar4.toml").read_text().replace('file = "planar4"', f'file = "{scene}"')
     runs = {}
     end = None
     for policy in ("stop", "local"):
-        path = tmp_path / f"{policy}.toml"
-        path.write_text(text + f'\n[controller.preview]\non_no_sequence = "{policy}"\n')
+        extra = f'[controller.preview]\non_no_sequence = "{policy}"\n'
+        path = blocked_planar_scenario(tmp_path, extra, f"{policy}.toml")
         scen = load_scenario(path)
         cfg = None if end is None else SimulationConfig(duration=end + 1.0)
         runs[policy] = simulate(scen, scen.controller("SinglePreview"), cfg)
