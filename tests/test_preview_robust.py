@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,8 +24,6 @@ from multipreview.preview.global_reference import plan_global
 from multipreview.preview.transition import TransitionCheck, TransitionConfig
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
-
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 @pytest.fixture(scope="module")
@@ -137,10 +134,12 @@ def test_pulled_towards_a_colliding_reference_the_arm_stays_safe_without_the_mon
     run = simulate(scen, bare, cfg)
     stops = [e for e in run.events if e["kind"] == "safe_stop"]
     assert stops and "safety monitor" in stops[0]["reason"]  # the premise: it would collide
+    print(f"Eq. 27 alone: stopped by the monitor at t = {stops[0]['t']:.2f} s")
     safe = FixedReference(scen.path, scen.field(), Gains(), z_ref)
     run = simulate(scen, safe, cfg)
     assert not [e for e in run.events if e["kind"] == "safe_stop"]
     assert run.t[-1] == pytest.approx(3.0) and np.all(run.S > 0)
+    print(f"with the safety term: {run.t[-1]:.2f} s, closest link {run.distances.min():.4f} m")
     d_margin = Gains().margin * scen.scene.safety_distance
     assert run.distances.min() > 0.5 * d_margin  # held near the barrier, not at contact
 
