@@ -60,7 +60,36 @@ def test_fast_agrees_with_reference_planar(planar4):
     _compare(a, b, "planar4")
 
 
-def test_fast_falls_back_to_coal_for_meshes_and_cylinders(panda):
+def test_cylinders_in_the_kernel_agree_with_coal():
+    """panda_collision's capsules and spheres against cylinders: no Coal pair is left."""
+    robot = load_robot("panda_collision")
+    scene = _scene(
+        {
+            "name": "pillar",
+            "type": "cylinder",
+            "radius": 0.08,
+            "length": 0.9,
+            "xyz": [0.45, 0.1, 0.45],
+            "rpy": [0.3, -0.2, 0.5],
+        },
+        {
+            "name": "bar",
+            "type": "cylinder",
+            "radius": 0.04,
+            "length": 0.4,
+            "xyz": [0.1, -0.35, 0.7],
+            "rpy": [1.4, 0.2, 0.0],
+        },
+    )
+    fast = make_evaluator(robot, "x y z wy wz", scene, "fast")
+    assert not fast.coal_pairs
+    Q = robot.random_configurations(300, np.random.default_rng(24))
+    a, b = fast.evaluate(Q), make_evaluator(robot, "x y z wy wz", scene, "reference").evaluate(Q)
+    assert (b.distances < 0).any() and (b.distances > 0).any()  # both cases are exercised
+    _compare(a, b, "panda_collision")
+
+
+def test_fast_falls_back_to_coal_for_meshes(panda):
     scene = _scene(
         {
             "name": "pillar",
@@ -174,6 +203,22 @@ def test_segment_box_against_brute_force(p, half):
     got = K.segment_box_sdf(a, b, h, np.empty(8))
     step = np.linalg.norm(b - a) / 20000
     assert brute - step <= got <= brute + 1e-12  # exact: never above the sampled minimum
+
+
+@settings(max_examples=200, deadline=None)
+@given(p=seg, r=st.floats(0.02, 0.5), hl=st.floats(0.02, 0.6))
+def test_segment_cylinder_against_brute_force(p, r, hl):
+    a, b = np.array(p[:3]), np.array(p[3:])
+    t = np.linspace(0, 1, 20001)[:, None]
+    pts = a + t * (b - a)
+    dr = np.hypot(pts[:, 0], pts[:, 1]) - r
+    dz = np.abs(pts[:, 2]) - hl
+    outside = np.hypot(np.maximum(dr, 0), np.maximum(dz, 0))
+    sdf = np.where((dr <= 0) & (dz <= 0), np.maximum(dr, dz), outside)
+    brute = sdf.min()
+    got = K.segment_cylinder_sdf(a, b, r, hl)
+    step = np.linalg.norm(b - a) / 20000
+    assert brute - step <= got <= brute + 1e-12
 
 
 @settings(max_examples=200, deadline=None)

@@ -106,6 +106,12 @@ def test_orientation_turns_along_a_segment_that_gives_one():
         assert np.allclose(R, Rz @ R0, atol=1e-9)
         radial = path.position(frac * t_arc) - np.array([0.0, 0.0, 0.5])
         assert np.allclose(R[:, 2], -radial / np.linalg.norm(radial), atol=1e-9)
+    # one batched call gives what the analytic turn gives, point by point
+    fracs = np.array([0.0, 0.25, 0.5, 1.0, 1.3])
+    batch = path.rotations(fracs * t_arc)
+    for frac, R in zip(fracs, batch, strict=True):
+        Rz = pin.rpy.rpyToMatrix(0.0, 0.0, min(frac, 1.0) * np.pi / 2)
+        assert np.allclose(R, Rz @ R0, atol=1e-9)
     # the line keeps the arc's end orientation; held after the end
     assert np.allclose(path.rotation_at(t_arc + 0.3), path.rotation_at(t_arc), atol=1e-12)
     assert np.allclose(path.rotation_at(99.0), path.rotation_at(t_arc), atol=1e-12)

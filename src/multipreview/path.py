@@ -38,6 +38,10 @@ class HandPath(ABC):
     def rotation_at(self, t: float) -> NDArray[np.float64]:
         """Hand orientation at t: ``(3, 3)`` rotation matrix (world from hand)."""
 
+    def rotations(self, t: ArrayLike) -> NDArray[np.float64]:
+        """Hand orientations at times ``t`` ``(T,)`` [s]: ``(T, 3, 3)``."""
+        return np.stack([self.rotation_at(float(x)) for x in np.atleast_1d(t)])
+
     def velocity_at(self, t: float) -> NDArray[np.float64]:
         """Linear feed-forward velocity at t [m/s] ``(3,)`` (central difference; 0 at the end)."""
         if not 0.0 <= t < self.duration:
@@ -75,6 +79,11 @@ class LinePath(HandPath):
     def rotation_at(self, t: float) -> NDArray[np.float64]:
         """The constant hand orientation."""
         return self.rotation
+
+    def rotations(self, t: ArrayLike) -> NDArray[np.float64]:
+        """The constant orientation, ``(T, 3, 3)`` for times ``t`` ``(T,)``."""
+        n = np.atleast_1d(np.asarray(t)).size
+        return np.repeat(self.rotation[None], n, axis=0)
 
     def velocity_at(self, t: float) -> NDArray[np.float64]:
         """Hand velocity at t [m/s] (zero after the end)."""
@@ -282,9 +291,16 @@ class SegmentPath(HandPath):
 
     def rotation_at(self, t: float) -> NDArray[np.float64]:
         """The hand orientation at t [s] (constant, or turning along the segments)."""
-        idx, u = self._locate(np.array([float(t)]))
-        R0, w = self._turns[int(idx[0])]
-        return R0 if not w.any() else np.asarray(R0 @ pin.exp3(float(u[0]) * w))
+        return self.rotations(np.array([float(t)]))[0]
+
+    def rotations(self, t: ArrayLike) -> NDArray[np.float64]:
+        """Hand orientations at times ``t`` ``(T,)`` [s]: ``(T, 3, 3)``, one search for all."""
+        idx, u = self._locate(np.atleast_1d(np.asarray(t, dtype=float)))
+        out = np.empty((idx.size, 3, 3))
+        for k in range(idx.size):
+            R0, w = self._turns[int(idx[k])]
+            out[k] = R0 if not w.any() else R0 @ pin.exp3(float(u[k]) * w)
+        return out
 
     def velocity_at(self, t: float) -> NDArray[np.float64]:
         """Hand velocity at t [m/s] (the tangent at constant speed; zero after the end)."""

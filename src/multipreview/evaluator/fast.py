@@ -2,9 +2,9 @@
 
 The kernel's inputs are arrays read from the Pinocchio model (joint placements,
 joint axes from each joint's motion subspace, tip-frame placements) and from the
-scene; nothing about a robot is re-typed. Link capsules against boxes, spheres
-and capsules have closed-form distances in the kernel; any other pair (a mesh, a
-cylinder obstacle) is computed by Coal afterwards. Rows the kernel flags as
+scene; nothing about a robot is re-typed. Link capsules and spheres against
+boxes, spheres, capsules and cylinders are computed in the kernel; any other pair
+(a mesh, a cylinder link) is computed by Coal afterwards. Rows the kernel flags as
 numerically delicate are recomputed by the reference backend.
 """
 
@@ -22,7 +22,13 @@ from multipreview.errors import MultipreviewError
 from multipreview.evaluator.base import Evaluator, LinkGeometry, LinkShape, register_backend
 from multipreview.evaluator.reference import SceneDistances
 from multipreview.kernels import amsip as K
-from multipreview.kernels.distance import OBS_BOX, OBS_CAPSULE, OBS_OTHER, OBS_SPHERE
+from multipreview.kernels.distance import (
+    OBS_BOX,
+    OBS_CAPSULE,
+    OBS_CYLINDER,
+    OBS_OTHER,
+    OBS_SPHERE,
+)
 from multipreview.kernels.model import model_arrays
 from multipreview.kinematics import Configuration, TaskSpace
 from multipreview.robot import Robot
@@ -162,8 +168,8 @@ def _link_capsules(
 def _obstacles(scene: Scene) -> tuple[dict[str, NDArray[Any]], list[bool]]:
     """The kernel's obstacle arrays (``obs_*``) of the scene, and which shapes are analytic.
 
-    Parameters: a box's half sizes, a sphere's radius, a capsule's radius and half
-    length [m]; any other shape is ``OBS_OTHER`` (left to Coal).
+    Parameters: a box's half sizes, a sphere's radius, a capsule's or a cylinder's
+    radius and half length [m]; any other shape (a mesh) is ``OBS_OTHER`` (left to Coal).
     """
     kinds, Rs, ps, params, analytic = [], [], [], [], []
     for shape in scene.shapes:
@@ -174,6 +180,8 @@ def _obstacles(scene: Scene) -> tuple[dict[str, NDArray[Any]], list[bool]]:
             kind, p[0] = OBS_SPHERE, shape.params[0]
         elif shape.kind == "capsule":
             kind, p[0], p[1] = OBS_CAPSULE, shape.params[0], shape.params[1] / 2.0
+        elif shape.kind == "cylinder":
+            kind, p[0], p[1] = OBS_CYLINDER, shape.params[0], shape.params[1] / 2.0
         else:
             kind = OBS_OTHER
         analytic.append(kind != OBS_OTHER)

@@ -1,9 +1,11 @@
-"""Closed-form signed distances from link capsules to boxes, spheres and capsules.
+"""Signed distances from link capsules to boxes, spheres, capsules and cylinders.
 
 Obstacles are centred in their own frame: a box of half sizes h, a sphere of
-radius r, a capsule of radius r and half length l along z. Link capsules are
-segments with a radius. All distances are in metres, negative when penetrating.
-Tests hold these to Coal.
+radius r, a capsule or a cylinder of radius r and half length l along z. Link
+capsules are segments with a radius. All distances are in metres, negative when
+penetrating. Boxes, spheres and capsules have closed forms; a cylinder's distance
+is the minimum of its (convex) signed distance function along the segment, found
+by golden-section search. Tests hold these to brute force and to Coal.
 """
 
 from __future__ import annotations
@@ -17,8 +19,12 @@ from numpy.typing import NDArray
 
 from multipreview.kernels import NO_NRT
 
-#: Obstacle kinds handled in closed form; others are left to Coal.
-OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_OTHER = 0, 1, 2, -1
+#: Obstacle kinds handled in the kernel; others are left to Coal.
+OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER = 0, 1, 2, 3, -1
+
+#: Golden-section steps of :func:`segment_cylinder_sdf`: the bracket shrinks to
+#: 0.618^90 ~ 1e-19 of the segment, below double precision.
+CYLINDER_STEPS = 90
 
 
 class DistanceScratch(NamedTuple):
@@ -254,6 +260,48 @@ def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarr
 
 
 @njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def point_cylinder_sdf(x0: float, x1: float, x2: float, r: float, hl: float) -> float:
+    """Signed distance [m] from a point to the solid cylinder of radius r, half length hl on z."""
+    dr = math.sqrt(x0 * x0 + x1 * x1) - r
+    dz = abs(x2) - hl
+    if dr <= 0.0 and dz <= 0.0:
+        return max(dr, dz)
+    dr, dz = max(dr, 0.0), max(dz, 0.0)
+    return math.sqrt(dr * dr + dz * dz)
+
+
+@njit(cache=True, error_model="numpy", **NO_NRT)
+def segment_cylinder_sdf(a: np.ndarray, b: np.ndarray, r: float, hl: float) -> float:
+    """Minimum over segment [a, b] of the centred z-cylinder's signed distance [m].
+
+    The signed distance function of a convex set is convex, so along the segment it
+    has one minimum (or a flat bottom), which golden-section search brackets to
+    :data:`CYLINDER_STEPS` ratios; the ends are checked too. Outside, this is the
+    exact segment-cylinder distance; inside, the deepest point's depth (the
+    convention of :func:`segment_box_sdf`).
+    """
+    d0, d1, d2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    lo, hi = 0.0, 1.0
+    u, v = hi - g, g
+    fu = point_cylinder_sdf(a[0] + u * d0, a[1] + u * d1, a[2] + u * d2, r, hl)
+    fv = point_cylinder_sdf(a[0] + v * d0, a[1] + v * d1, a[2] + v * d2, r, hl)
+    for _ in range(CYLINDER_STEPS):
+        if fu <= fv:
+            hi, v, fv = v, u, fu
+            u = hi - g * (hi - lo)
+            fu = point_cylinder_sdf(a[0] + u * d0, a[1] + u * d1, a[2] + u * d2, r, hl)
+        else:
+            lo, u, fu = u, v, fv
+            v = lo + g * (hi - lo)
+            fv = point_cylinder_sdf(a[0] + v * d0, a[1] + v * d1, a[2] + v * d2, r, hl)
+    ends = min(
+        point_cylinder_sdf(a[0], a[1], a[2], r, hl), point_cylinder_sdf(b[0], b[1], b[2], r, hl)
+    )
+    return min(fu, fv, ends)
+
+
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
 def _place(Rw, pw, j, local, cc, out):
     """``out = p_j + R_j local[cc]``: a point fixed in joint frame j, in the world [m]."""
     for r in range(3):
@@ -318,6 +366,9 @@ def link_distances(prob, Rw, pw, ds, dist_out):
                 z0[2] = -obs_param[o, 1]
                 z1[2] = obs_param[o, 1]
                 dd = segment_segment(ta, tb, z0, z1) - obs_param[o, 0]
+                if kind == OBS_CYLINDER and dd - cap_r[cc] < best:
+                    # the capsule of the cylinder's axis contains it: dd is a lower bound
+                    dd = segment_cylinder_sdf(ta, tb, obs_param[o, 0], obs_param[o, 1])
             best = min(best, dd - cap_r[cc])
         li = prob.cap_link[cc]
         dist_out[li] = min(dist_out[li], best)

@@ -174,7 +174,7 @@ class TransitionCheck:
         red = self.field.redundant_index
         Q0 = q_a + f[:, None] * (q_b - q_a)
         tt = self.times(f, q_a, q_b, t_a, t_b)
-        R = np.stack([self.path.rotation_at(float(t)) for t in tt])
+        R = self.path.rotations(tt)
         targets = TargetBatch(np.atleast_2d(self.path.position(tt)), R)
         sol = self.field.configurations(Q0[:, red], targets, Q0)
         Q, ok = sol.Q, sol.converged
