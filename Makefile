@@ -58,18 +58,22 @@ figures-peers: $(VENV)/.installed-dev
 	for s in pa10-paper planar4 pa10-box; do cp out/peers/$$s/summary.md docs/peers/$$s.md; cp out/peers/$$s/summary.json docs/peers/$$s.json; done
 
 # The shipped scenario suite (suites/): generate the scenes if missing (fixed seeds), label
-# the unlabelled ones with the global reference, sweep three controllers on a local pool
-# (resumable: run it again after an interruption) and write out/suite/report.md.
+# the unlabelled ones with the global reference, sweep every controller (peers included) on
+# the designed scenes and on the generated ones labelled feasible, on a local pool
+# (resumable: run it again after an interruption), and write out/suite/report.md.
 SUITE_ROBOTS ?= pa10 planar4 panda
 SUITE_N ?= 45
 SUITE_OUT ?= out/suite
-SUITE_CONTROLLERS ?= NoPreview,SinglePreview,MultiPreview
+SUITE_CONTROLLERS ?= NoPreview,SinglePreview,MultiPreview,GlobalReference,PinkBarrier,MinkAvoid
+SUITE_LABELS ?= feasible
 SUITE_SCENES = $(addprefix suites/generated/,$(SUITE_ROBOTS)) suites/designed/list.txt
 suite: $(VENV)/.installed-dev
 	for r in $(SUITE_ROBOTS); do test -f suites/generated/$$r/generation.json || \
 		$(BIN)/multipreview suite generate --robot $$r --n $(SUITE_N) --seed 0 \
 		--out suites/generated/$$r || exit 1; done
 	$(BIN)/multipreview suite label $(SUITE_SCENES) --timeout 300
-	$(BIN)/multipreview sweep $(SUITE_SCENES) --controllers $(SUITE_CONTROLLERS) \
+	$(BIN)/multipreview sweep suites/designed/list.txt --controllers $(SUITE_CONTROLLERS) \
 		--seeds 0 --out $(SUITE_OUT)
+	$(BIN)/multipreview sweep suites/generated/interleaved.txt --labels $(SUITE_LABELS) \
+		--controllers $(SUITE_CONTROLLERS) --seeds 0 --out $(SUITE_OUT)
 	$(BIN)/multipreview report $(SUITE_OUT)

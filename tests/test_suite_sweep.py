@@ -100,3 +100,16 @@ def test_a_run_that_raises_gives_an_error_row(tmp_path):
     row = run_one(str(scen), "NoPreview", 0, 0.5)
     assert row["robot"] == "planar4" and "collision" in row["error"], row["error"]
     assert "completed" not in row and row["wall_s"] > 0
+
+
+def test_labels_select_the_scenes_to_sweep(scenes):
+    from multipreview.suite import SuiteError
+    from multipreview.suite.cli import _with_labels
+
+    assert _with_labels(scenes, None) == scenes
+    assert _with_labels(scenes, ["feasible"]) == [scenes[0]]
+    assert _with_labels(scenes, ["none"]) == scenes[1:]
+    with pytest.raises(SuiteError, match=r"unknown label.*labels are: feasible, infeasible"):
+        _with_labels(scenes, ["feasable"])
+    with pytest.raises(SuiteError, match="none of 3 scenarios"):
+        _with_labels(scenes, ["infeasible"])

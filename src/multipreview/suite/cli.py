@@ -115,11 +115,33 @@ def _cmd_label(args: argparse.Namespace) -> int:
     return 0
 
 
+def _with_labels(files: list[str], labels: list[str] | None) -> list[str]:
+    """The scenarios whose stored label is one of ``labels`` (``none``: unlabelled); all if None.
+
+    Raises:
+        SuiteError: a label that is not one of the labels or ``none``; nothing left.
+    """
+    from multipreview.suite.feasibility import LABELS, read_label
+
+    if labels is None:
+        return files
+    valid = (*LABELS, "none")
+    bad = [x for x in labels if x not in valid]
+    if bad:
+        raise SuiteError(f"--labels: unknown label(s) {bad}; labels are: {', '.join(valid)}")
+    kept = [f for f in files if (read_label(f) or "none") in labels]
+    if not kept:
+        raise SuiteError(f"--labels {','.join(labels)}: none of {len(files)} scenarios has them")
+    print(f"--labels {','.join(labels)}: {len(kept)} of {len(files)} scenarios")
+    return kept
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from multipreview.suite.sweep import run_sweep
 
+    files = _with_labels(expand_scenarios(args.scenarios), args.labels)
     res = run_sweep(
-        expand_scenarios(args.scenarios), args.controllers, Path(args.out), args.seeds,
+        files, args.controllers, Path(args.out), args.seeds,
         args.workers, args.scheduler, args.duration, args.retry_errors,
     )  # fmt: skip
     where = args.scheduler or f"{args.workers or 'all'} local worker(s)"
@@ -176,6 +198,8 @@ def add_suite_commands(sub: Any) -> None:
     p.add_argument("--scheduler", help="Dask scheduler address: run on that cluster")
     p.add_argument("--duration", type=float, help="simulated time per run [s] (default: path)")
     p.add_argument("--retry-errors", action="store_true", help="redo runs that failed")
+    help_text = "only scenarios with these labels, e.g. feasible (none: unlabelled)"
+    p.add_argument("--labels", type=_names, help=help_text)
     p.set_defaults(func=_cmd_sweep)
     help_text = "write OUT/report.md, report.json and box plots from OUT/results.csv"
     p = sub.add_parser("report", help=help_text, description=help_text)
