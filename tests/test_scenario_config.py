@@ -117,3 +117,24 @@ def test_controllers_run_on_the_reference_backend_too():
     )
     assert scen.field("reference").evaluator.name == "reference"
     assert np.allclose(fast.q, ref.q, atol=1e-9)
+
+
+def test_controller_variants_override_one_setting_each():
+    scen = load_scenario("planar4")
+    plain = scen.controller("MultiPreview")
+    ctrl = scen.controller("MultiPreview@preview.blend=mean@ga.population=32@controller.K_s=2")
+    assert isinstance(ctrl, MultiPreview)
+    assert (plain.config.blend, ctrl.config.blend) == ("first", "mean")
+    assert ctrl.gas[0].config.population == 32 and ctrl.gains.K_s == 2.0
+    # the rest is the scenario's
+    assert ctrl.config.previews == plain.config.previews
+    assert ctrl.gas[0].config.seed == plain.gas[0].config.seed
+    bad = {
+        "MultiPreview@preview.blend=avg": r"\[preview\]: PreviewConfig.blend: must be one of",
+        "MultiPreview@preview.blnd=mean": r"unknown key\(s\) 'blnd'; valid keys are: 'previews'",
+        "MultiPreview@blend=mean": r"not TABLE.key=value with TABLE one of 'controller', 'ga'",
+        "Multi@preview.blend=mean": r"unknown controller 'Multi'; controllers are:",
+    }
+    for name, match in bad.items():
+        with pytest.raises(ScenarioError, match=match):
+            scen.controller(name)

@@ -113,3 +113,15 @@ def test_labels_select_the_scenes_to_sweep(scenes):
         _with_labels(scenes, ["feasable"])
     with pytest.raises(SuiteError, match="none of 3 scenarios"):
         _with_labels(scenes, ["infeasible"])
+
+
+def test_a_sweep_takes_controller_variants(scenes, tmp_path):
+    from multipreview.suite import SuiteError
+    from multipreview.suite.sweep import make_jobs
+
+    name = "NoPreview@no_preview.gain=0.5"
+    res = run_sweep(scenes[:1], [name], tmp_path, [0], 1, None, 0.1)
+    rows = read_results(res.results)
+    assert [r["controller"] for r in rows] == [name] and not rows[0]["error"]
+    with pytest.raises(SuiteError, match=r"unknown controller\(s\) \['Nope@x.y=1'\]"):
+        make_jobs(scenes, ["Nope@x.y=1"], [0])

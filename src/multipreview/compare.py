@@ -14,7 +14,11 @@ import numpy as np
 
 from multipreview.errors import MultipreviewError, choices
 from multipreview.preview import CONTROLLERS
-from multipreview.preview.registry import available_controllers, missing_hint
+from multipreview.preview.registry import (
+    available_controllers,
+    missing_hint,
+    unknown_controllers,
+)
 from multipreview.scenario import Scenario
 from multipreview.simulation import Run, SimulationConfig, simulate, summary_table
 
@@ -40,12 +44,11 @@ def check_controllers(names: Sequence[str] | None) -> list[str]:
         MultipreviewError: an unknown name (the valid ones listed).
     """
     chosen = list(names) if names else list(CONTROLLERS)
-    known = available_controllers()
-    unknown = [n for n in chosen if n not in known]
+    unknown = unknown_controllers(chosen)
     if unknown or not chosen:
         raise MultipreviewError(
-            f"unknown controller(s) {choices(unknown)}; controllers are: {choices(known)}"
-            + missing_hint(unknown)
+            f"unknown controller(s) {choices(unknown)}; "
+            f"controllers are: {choices(available_controllers())}" + missing_hint(unknown)
         )
     return chosen
 

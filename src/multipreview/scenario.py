@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -53,7 +54,7 @@ from multipreview.ga import GAConfig
 from multipreview.kinematics import TaskSpace
 from multipreview.path import HandPath, LinePath, PathError, parse_path
 from multipreview.preview import OPTION_TABLES, Controller, ControllerSettings, Gains
-from multipreview.preview.registry import available_controllers, missing_hint
+from multipreview.preview.registry import available_controllers, missing_hint, split_variant
 from multipreview.robot import Robot, data_dir, load_robot
 from multipreview.scene import Scene, builtin_scenes, load_scene
 from multipreview.simulation.config import SimulationConfig
@@ -189,23 +190,30 @@ class Scenario:
         """The named controller built from this scenario's parts and settings.
 
         Args:
-            name: one of :data:`multipreview.preview.CONTROLLERS`.
+            name: one of :func:`~multipreview.preview.registry.available_controllers`, or
+                a variant of one, ``NAME@table.key=value`` (``@`` again for more): the
+                setting overrides this scenario's ``[table]`` (``controller``, ``ga``, or
+                a ``controller.*`` table by its last name), e.g.
+                ``MultiPreview@preview.blend=mean``. The value is read as TOML, and as
+                a string when it is not TOML.
             seed: GA seed (default the ``[ga]`` table's).
             backend: evaluator backend (``"fast"`` or ``"reference"``).
 
         Raises:
-            ScenarioError: unknown controller name (the valid ones listed).
+            ScenarioError: unknown controller name (the valid ones listed), or a
+                variant setting that is malformed, unknown or invalid.
         """
         controllers = available_controllers()
-        if name not in controllers:
+        base, overrides = split_variant(name)
+        if base not in controllers:
             raise ScenarioError(
-                f"unknown controller {name!r}; controllers are: {choices(controllers)}"
-                + missing_hint([name])
+                f"unknown controller {base!r}; controllers are: {choices(controllers)}"
+                + missing_hint([base])
             )
-        settings = self.settings
+        settings = _with_overrides(self.settings, overrides, name)
         if seed is not None:
             settings = dataclasses.replace(settings, ga=dataclasses.replace(settings.ga, seed=seed))
-        return controllers[name].from_settings(self.path, self.field(backend), settings)
+        return controllers[base].from_settings(self.path, self.field(backend), settings)
 
     @property
     def duration(self) -> float:
@@ -240,6 +248,53 @@ def _settings(data: Mapping[str, Any], f: str) -> tuple[ControllerSettings, Simu
     except ConfigError as exc:
         raise ScenarioError(str(exc)) from exc
     return ControllerSettings(gains, ga, options), sim
+
+
+def _override_value(text: str) -> Any:
+    """A variant's value: TOML (``2``, ``false``, ``[1, 2]``, ``"x"``), else the bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _with_overrides(
+    settings: ControllerSettings, overrides: list[str], name: str
+) -> ControllerSettings:
+    """``settings`` with a controller variant's ``table.key=value`` settings applied.
+
+    Raises:
+        ScenarioError: a setting not of that form, an unknown table or key, a bad value.
+    """
+    tables: dict[str, type] = {"controller": Gains, "ga": GAConfig, **OPTION_TABLES}
+    for item in overrides:
+        key, eq, text = item.partition("=")
+        table, dot, field_name = key.partition(".")
+        if not (eq and dot and table in tables):
+            raise ScenarioError(
+                f"controller {name!r}: {item!r} is not TABLE.key=value with TABLE one of "
+                f"{choices(tables)}"
+            )
+        current: Any = {"controller": settings.gains, "ga": settings.ga}.get(
+            table, settings.options.get(table)
+        )
+        values = {} if current is None else {
+            f.name: getattr(current, f.name) for f in dataclasses.fields(current)
+        }  # fmt: skip
+        try:
+            new: Any = from_table(
+                tables[table], {**values, field_name: _override_value(text)},
+                f"controller {name!r}: [{table}]",
+            )  # fmt: skip
+        except ConfigError as exc:
+            raise ScenarioError(str(exc)) from exc
+        if table == "controller":
+            settings = dataclasses.replace(settings, gains=new)
+        elif table == "ga":
+            settings = dataclasses.replace(settings, ga=new)
+        else:
+            settings = dataclasses.replace(settings, options={**settings.options, table: new})
+    return settings
 
 
 def _text_list(value: Any, where: str) -> tuple[str, ...]:

@@ -19,6 +19,23 @@ def available_controllers() -> dict[str, type[Controller]]:
     return {**CONTROLLERS, **peer_controllers()}
 
 
+#: Marks a controller variant: ``NAME@table.key=value``, one ``@`` per setting, e.g.
+#: ``MultiPreview@preview.blend=mean`` (see :meth:`multipreview.scenario.Scenario.controller`).
+VARIANT_MARK = "@"
+
+
+def split_variant(name: str) -> tuple[str, list[str]]:
+    """``"MultiPreview@preview.blend=mean"`` -> ``("MultiPreview", ["preview.blend=mean"])``."""
+    base, *settings = name.split(VARIANT_MARK)
+    return base, settings
+
+
+def unknown_controllers(names: Sequence[str]) -> list[str]:
+    """The names (variants by their base name) that are no available controller."""
+    known = available_controllers()
+    return [n for n in names if split_variant(n)[0] not in known]
+
+
 def missing_hint(names: Sequence[str]) -> str:
     """``"; PinkBarrier needs ... pip install 'multipreview[peers]'"`` for uninstalled peers."""
     from multipreview.peers import missing_peers

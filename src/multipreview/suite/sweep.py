@@ -112,15 +112,18 @@ def make_jobs(
         SuiteError: no scenarios, controllers or seeds, an unknown controller, or two
             scenario files with the same name.
     """
-    from multipreview.preview.registry import available_controllers, missing_hint
+    from multipreview.preview.registry import (
+        available_controllers,
+        missing_hint,
+        unknown_controllers,
+    )
 
     if not scenarios or not controllers or not seeds:
         raise SuiteError("a sweep needs scenarios, --controllers and --seeds")
-    known = available_controllers()
-    unknown = [c for c in controllers if c not in known]
+    unknown = unknown_controllers(controllers)
     if unknown:
         raise SuiteError(
-            f"unknown controller(s) {unknown}; controllers are: {list(known)}"
+            f"unknown controller(s) {unknown}; controllers are: {list(available_controllers())}"
             + missing_hint(unknown)
         )
     stems: dict[str, str] = {}
