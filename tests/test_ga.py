@@ -162,3 +162,17 @@ def test_cached_winners_equal_a_fresh_clearing(pa10_setup):
         P = ga.population
         fresh = clearing(P.Z, P.S, ga.config.niche_radius)
         assert np.array_equal(ga._winner_mask(), fresh)
+
+
+def test_the_work_counter_counts_every_chart_row_of_a_ga(planar_setup):
+    """The fused generation, the Python path and the capped child field share one counter."""
+    scen, chart, ev = planar_setup
+    target = scen.path.target(0.0)
+    for fused in (True, False):
+        field = ChartField(chart, ev)
+        ga = GeneticAlgorithm(field, GAConfig(seed=0, fused=fused))
+        ga.step(target, 3)
+        assert field.evaluations == ga.evaluations > 0, fused
+        capped = field.with_iterations(2)
+        capped.configurations(np.zeros((5, 2)), target, np.zeros((5, scen.robot.nq)))
+        assert field.evaluations == ga.evaluations + 5

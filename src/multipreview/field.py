@@ -71,7 +71,8 @@ class ChartField:
         chart: the redundancy chart (redundant joints, task, home).
         evaluator: gives S (shared by everything in a run).
         fast: the compiled chart (its Newton iteration cap).
-        evaluations: rows solved and evaluated so far (a work counter).
+        evaluations: chart rows solved so far, by this field and by every field made
+            from it with :meth:`with_iterations` (one shared work counter).
     """
 
     def __init__(
@@ -102,7 +103,16 @@ class ChartField:
         self.chart = chart
         self.evaluator = evaluator
         self.fast = FastChart(chart, threads=threads, max_iterations=ik_iterations)
-        self.evaluations = 0
+        self._work = [0]  # shared with the fields of with_iterations
+
+    @property
+    def evaluations(self) -> int:
+        """Chart rows solved so far (this field's and its :meth:`with_iterations` fields')."""
+        return self._work[0]
+
+    @evaluations.setter
+    def evaluations(self, value: int) -> None:
+        self._work[0] = int(value)
 
     @property
     def robot(self) -> Robot:
@@ -120,8 +130,10 @@ class ChartField:
         return self.chart.redundant_index
 
     def with_iterations(self, ik_iterations: int) -> ChartField:
-        """The same field (same evaluator) with another Newton cap."""
-        return ChartField(self.chart, self.evaluator, ik_iterations, self.fast.threads)
+        """The same field (same evaluator and work counter) with another Newton cap."""
+        other = ChartField(self.chart, self.evaluator, ik_iterations, self.fast.threads)
+        other._work = self._work
+        return other
 
     def configurations(
         self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
@@ -130,6 +142,7 @@ class ChartField:
         Q, status, residual, iterations = self.fast.solve_raw(
             np.ascontiguousarray(Z, dtype=float), target, np.ascontiguousarray(Q0, dtype=float)
         )
+        self.evaluations += Q.shape[0]
         return ChartSolution(Q, status, residual, iterations)
 
     def solve(
@@ -141,7 +154,6 @@ class ChartField:
         ok = sol.converged
         if ok.any():
             S[ok] = self.evaluator(sol.Q[ok])
-        self.evaluations += sol.Q.shape[0]
         return FieldResult(sol.Q, S, sol.status, sol.residual, sol.iterations)
 
     def solve_from(

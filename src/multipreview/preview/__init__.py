@@ -16,23 +16,29 @@ from multipreview.preview.global_reference import (
 )
 from multipreview.preview.multi_preview import MultiPreview, PreviewConfig, SinglePreview
 from multipreview.preview.no_preview import NoPreview, NoPreviewConfig
+from multipreview.preview.split import SplitConfig, SplitPreview
 
 #: The controllers of ``multipreview compare``, by name.
 CONTROLLERS: dict[str, type[Controller]] = {
     c.name: c for c in (NoPreview, SinglePreview, MultiPreview, GlobalReference)
 }
 
+#: Controllers built from those above, by name: run by name, not by default.
+VARIANT_CONTROLLERS: dict[str, type[Controller]] = {SplitPreview.name: SplitPreview}
+
 #: The ``[controller.NAME]`` tables of a scenario file and the settings each holds.
 OPTION_TABLES: dict[str, type] = {
     "no_preview": NoPreviewConfig,
     "preview": PreviewConfig,
     "global": GlobalConfig,
+    "split": SplitConfig,
     **PEER_OPTION_TABLES,
 }
 
 __all__ = [
     "CONTROLLERS",
     "OPTION_TABLES",
+    "VARIANT_CONTROLLERS",
     "ControlOutput",
     "ControlState",
     "Controller",
@@ -46,5 +52,7 @@ __all__ = [
     "NoPreviewConfig",
     "PreviewConfig",
     "SinglePreview",
+    "SplitConfig",
+    "SplitPreview",
     "plan_global",
 ]

@@ -12,11 +12,11 @@ from multipreview.preview.base import Controller
 
 
 def available_controllers() -> dict[str, type[Controller]]:
-    """Our controllers (:data:`multipreview.preview.CONTROLLERS`) and the importable peers."""
+    """Our controllers (``CONTROLLERS``, ``VARIANT_CONTROLLERS``) and the importable peers."""
     from multipreview.peers import peer_controllers
-    from multipreview.preview import CONTROLLERS
+    from multipreview.preview import CONTROLLERS, VARIANT_CONTROLLERS
 
-    return {**CONTROLLERS, **peer_controllers()}
+    return {**CONTROLLERS, **VARIANT_CONTROLLERS, **peer_controllers()}
 
 
 #: Marks a controller variant: ``NAME@table.key=value``, one ``@`` per setting, e.g.

@@ -1,0 +1,105 @@
+"""The real-time split of multi preview, simulated deterministically (issue 12, item 3).
+
+In a real controller the previewer (GAs, peaks, selection: :meth:`MultiPreview.reference`)
+cannot finish within one control period; it runs beside the control loop and
+publishes ``q_ref`` when it is done, while the control step (Eqs. 27-28 and the
+safety term of :class:`~multipreview.preview.base.Controller`) runs every period
+with the last published ``q_ref``. :class:`SplitPreview` simulates that
+deterministically: the previewer starts at period n on the state of period n,
+its answer is published at period ``n + delay`` and the next one starts there, so
+runs repeat bit for bit whatever the machine's speed. ``delay`` is set from the
+previewer's measured time (``benchmarks/bench_controller.py`` prints it); with
+``delay = 1`` the controller equals :class:`MultiPreview` run one period late.
+
+Between publications ``q_ref`` ages from ``delay`` to ``2 delay - 1`` periods. The
+simulation records each period's step time; the periods where the previewer ran
+are listed in :attr:`SplitPreview.previewer_periods`, so the control step's own
+time is the step time of the other periods.
+
+Not simulated here: a previewer in a background thread (the previewer is Python
+that holds the GIL for most of its time, so a thread would not run beside the
+control step; that needs the nogil kernels of issue 12, item 1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+from multipreview.config import check_fields, require
+from multipreview.field import ChartField
+from multipreview.path import HandPath
+from multipreview.preview.base import Controller, ControllerSettings, ControlOutput, ControlState
+from multipreview.preview.multi_preview import MultiPreview
+
+
+@dataclass(frozen=True)
+class SplitConfig:
+    """Settings of :class:`SplitPreview` (the scenario's ``[controller.split]`` table).
+
+    Attributes:
+        delay: periods between the start of a preview and the use of its ``q_ref``
+            (>= 1; the previewer's rate is ``1 / (delay * period)``).
+    """
+
+    delay: int = 10
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        require(self.delay >= 1, self, "delay", ">= 1 [periods]", self.delay)
+
+
+class SplitPreview(Controller):
+    """Multi preview whose ``q_ref`` is published ``delay`` periods after its state.
+
+    Attributes:
+        previewer: the multi-preview controller whose :meth:`reference` is the previewer.
+        previewer_periods: periods (step indices since :meth:`reset`) where it ran.
+        previewer_seconds: its wall time at each of those [s].
+    """
+
+    name = "SplitPreview"
+
+    def __init__(self, previewer: MultiPreview, config: SplitConfig | None = None) -> None:
+        """Wrap ``previewer`` (its path, field and gains are this controller's)."""
+        super().__init__(previewer.path, previewer.field, previewer.gains)
+        self.previewer = previewer
+        self.config = config or SplitConfig()
+        self.previewer_periods: list[int] = []
+        self.previewer_seconds: list[float] = []
+        self._n = 0
+        self._published: ControlOutput | None = None
+        self._pending: ControlOutput | None = None
+
+    @classmethod
+    def from_settings(
+        cls, path: HandPath, field: ChartField, settings: ControllerSettings
+    ) -> SplitPreview:
+        """A :class:`MultiPreview` from the same settings, split by ``[controller.split]``."""
+        return cls(MultiPreview.from_settings(path, field, settings), settings.options.get("split"))
+
+    def prepare(self, state: ControlState) -> None:
+        """Converge the previewer and publish its first answer (as if run before t0)."""
+        self.previewer.prepare(state)
+        self._published = self.previewer.reference(state)
+        self._pending = None
+        self._n = 0
+        self.previewer_periods, self.previewer_seconds = [], []
+
+    def reference(self, state: ControlState) -> ControlOutput:
+        """The last published ``q_ref``; publish and restart the previewer when it is due."""
+        if self._published is None:
+            self.prepare(state)
+        n, self._n = self._n, self._n + 1
+        if n % self.config.delay == 0:
+            if self._pending is not None:
+                self._published = self._pending
+            t0 = time.perf_counter()
+            self._pending = self.previewer.reference(state)
+            self.previewer_seconds.append(time.perf_counter() - t0)
+            self.previewer_periods.append(n)
+        assert self._published is not None
+        out = dataclasses.replace(self._published)
+        out.q_ref = out.q_ref.copy()
+        return out

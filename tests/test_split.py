@@ -1,0 +1,55 @@
+"""The simulated real-time split: q_ref published ``delay`` periods after its state."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from multipreview.kinematics import Configuration
+from multipreview.preview import ControlState, MultiPreview, SplitConfig, SplitPreview
+from multipreview.scenario import ScenarioError, load_scenario
+from multipreview.simulation import SimulationConfig, simulate
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_scenario("planar4")
+
+
+def _states(scen, n):
+    """States along a recorded NoPreview run (any sequence of states will do)."""
+    run = simulate(scen, scen.controller("NoPreview"), SimulationConfig(duration=n * 0.01))
+    pairs = zip(run.t, run.q, strict=True)
+    return [ControlState(float(t), Configuration(scen.robot, q)) for t, q in pairs]
+
+
+@pytest.mark.parametrize("delay", [1, 3])
+def test_q_ref_is_the_previewers_answer_published_delay_periods_later(planar, delay):
+    states = _states(planar, 10)
+    split = planar.controller(f"SplitPreview@split.delay={delay}")
+    assert isinstance(split, SplitPreview) and split.config.delay == delay
+    alone = planar.controller("MultiPreview")
+    assert isinstance(alone, MultiPreview)
+    alone.prepare(states[0])
+    first = alone.reference(states[0]).q_ref  # published before the start
+    answers = {n: alone.reference(s).q_ref for n, s in enumerate(states) if n % delay == 0}
+    split.prepare(states[0])
+    for n, s in enumerate(states):
+        got = split.reference(s).q_ref
+        want = first if n < delay else answers[(n // delay - 1) * delay]
+        assert np.array_equal(got, want), n
+    assert split.previewer_periods == sorted(answers)
+    assert len(split.previewer_seconds) == len(answers)
+
+
+def test_a_split_run_repeats_bit_for_bit(planar):
+    cfg = SimulationConfig(duration=1.0)
+    a, b = (simulate(planar, planar.controller("SplitPreview@split.delay=4"), cfg) for _ in "ab")
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.q_ref, b.q_ref)
+
+
+def test_split_config_is_validated(planar):
+    with pytest.raises(ScenarioError, match=r"\[split\]: SplitConfig.delay: must be >= 1"):
+        planar.controller("SplitPreview@split.delay=0")
+    with pytest.raises(Exception, match="delay"):
+        SplitConfig(delay=0)
