@@ -1,10 +1,20 @@
-"""One control step of each controller on the PA10 paper scenario.
+"""One control step of every controller (ours and the installed peers), synchronous and split.
 
-Each controller runs in closed loop for a few seconds from the scenario's initial
-configuration (after its reset: GA convergence, or the global plan); the time of
-its ``step`` (reference + Eq. 27) is recorded at every period, and median and p95
-are reported. The simulation's own bookkeeping (recording, the safety monitor)
-is not included.
+Each controller runs in closed loop from the scenario's initial configuration,
+after a warm-up run (imports, numba compilation, first QP); the time of its
+``step`` (reference + Eq. 27 + safety term) is recorded at every period, and
+median and p95 are reported. The simulation's bookkeeping (recording, the safety
+monitor) is not included. Rows per step are the chart rows (chart + S) a step
+solves, from the field's work counter, less the rows of the warm-up run (the
+reset and the first two steps), over the steps after those.
+
+Scenes: pa10-paper, and a generated Panda scene (the first the global plan labels
+feasible, ``panda-s0-002``) for the Panda-to-PA10 ratio.
+
+Split: :class:`~multipreview.preview.SplitPreview` on pa10-paper with ``delay``
+set from this run's MultiPreview step p95 (``ceil(p95 / period)``); the control
+step is the step time of the periods where the previewer did not run, and the
+previewer's rate is ``1 / (delay * period)`` (measured: ``1 / median`` of its runs).
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
@@ -12,41 +22,104 @@ Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from _common import compare_with_baseline, emit, print_table
-from multipreview.preview import CONTROLLERS
-from multipreview.scenario import load_scenario
+from multipreview.peers import missing_peers, peer_controllers
+from multipreview.preview import CONTROLLERS, SplitPreview
+from multipreview.scenario import Scenario, load_scenario
 from multipreview.simulation import SimulationConfig, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+PANDA = ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"
+
+
+def time_controller(scen: Scenario, name: str, duration: float) -> dict[str, Any]:
+    """Median and p95 step [s], steps and chart rows per step of one closed-loop run."""
+    period = scen.simulation.period
+    rows = []
+    for d in (period, duration):  # a warm-up run (the reset, two steps), then the timed run
+        ctrl = scen.controller(name)
+        before = ctrl.field.evaluations
+        run = simulate(scen, ctrl, SimulationConfig(period=period, duration=d))
+        rows.append((ctrl.field.evaluations - before, run.t.size))
+    steps = rows[1][1] - rows[0][1]
+    return {
+        "median": float(np.median(run.step_time)),
+        "p95": float(np.percentile(run.step_time, 95)),
+        "steps": run.t.size,
+        "rows": (rows[1][0] - rows[0][0]) / steps if steps > 0 else 0.0,
+        "controller": ctrl,
+        "step_time": run.step_time,
+        "end": float(run.t[-1]),
+    }
+
+
+def time_split(scen: Scenario, multi_p95: float, duration: float) -> dict[str, Any]:
+    """The split controller with its delay set from the synchronous step's p95."""
+    period = scen.simulation.period
+    delay = max(1, math.ceil(multi_p95 / period))
+    res = time_controller(scen, f"SplitPreview@split.delay={delay}", duration)
+    ctrl = res["controller"]
+    assert isinstance(ctrl, SplitPreview)
+    control = np.delete(res["step_time"], ctrl.previewer_periods)
+    return {
+        "delay_periods": delay,
+        "control_step_median_s": float(np.median(control)) if control.size else None,
+        "control_step_p95_s": float(np.percentile(control, 95)) if control.size else None,
+        "previewer_hz": 1.0 / (delay * period),
+        "previewer_hz_measured": 1.0 / float(np.median(ctrl.previewer_seconds)),
+        "q_ref_age_s": [delay * period, (2 * delay - 1) * period],
+        "rows_per_step": res["rows"],
+    }
+
+
+def _row(scen: Scenario, name: str, r: dict[str, Any]) -> list[str]:
+    return [
+        scen.name, name, str(r["steps"]), f"{r['median'] * 1e3:.3f}", f"{r['p95'] * 1e3:.3f}",
+        f"{r['rows']:.0f}",
+    ]  # fmt: skip
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="a short run (tests)")
+    parser.add_argument("--quick", action="store_true", help="a short run, no Panda (tests)")
     parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
     parser.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
     args = parser.parse_args()
     duration = 0.2 if args.quick else args.duration
-    scen = load_scenario("pa10-paper")
-    median, p95, rows = {}, {}, []
-    for name in CONTROLLERS:
-        run = simulate(scen, scen.controller(name), SimulationConfig(duration=duration))
-        median[name] = float(np.median(run.step_time))
-        p95[name] = float(np.percentile(run.step_time, 95))
-        rows.append([name, str(run.t.size), f"{median[name] * 1e3:.3f}", f"{p95[name] * 1e3:.3f}"])
+    names = [*CONTROLLERS, *peer_controllers()]
+    scenes = [load_scenario("pa10-paper")] + ([] if args.quick else [load_scenario(str(PANDA))])
+    timed = {s.name: {n: time_controller(s, n, duration) for n in names} for s in scenes}
+    pa10 = timed["pa10-paper"]
+    split = time_split(scenes[0], pa10["MultiPreview"]["p95"], max(duration, 1.0))
     print_table(
-        f"Control step on {scen.name} ({duration:g} s at 10 ms, 1 thread; GA population 64)",
-        ["controller", "steps", "median ms", "p95 ms"],
-        rows,
+        f"Control step ({duration:g} s at 10 ms, 1 thread, GA population 64, after a warm-up run)",
+        ["scene", "controller", "steps", "median ms", "p95 ms", "rows/step"],
+        [_row(s, n, timed[s.name][n]) for s in scenes for n in names],
     )
-    result = {
+    for key, value in split.items():
+        print(f"split: {key} = {value}")
+    result: dict[str, Any] = {
         "bench": "controller",
-        "scenario": scen.name,
-        "step_median_s": median,
-        "step_p95_s": p95,
+        "scenario": "pa10-paper",
+        "step_median_s": {n: r["median"] for n, r in pa10.items()},
+        "step_p95_s": {n: r["p95"] for n, r in pa10.items()},
+        "rows_per_step": {n: r["rows"] for n, r in pa10.items() if n in CONTROLLERS},
+        "split": split,
+        "missing_peers": missing_peers(),
     }
+    if not args.quick:
+        panda = timed[scenes[1].name]
+        result["panda"] = {
+            "scenario": scenes[1].name,
+            "step_median_s": {n: r["median"] for n, r in panda.items()},
+            "to_pa10": {n: panda[n]["median"] / pa10[n]["median"] for n in names},
+        }
     if args.baseline:
         compare_with_baseline(result, args.baseline)
     emit(result)

@@ -26,12 +26,14 @@ def _run(script: str, *args: str) -> dict:
 def test_controller_benchmark_runs():
     result = _run("bench_controller.py")
     assert result["bench"] == "controller"
-    assert set(result["step_median_s"]) == {
-        "NoPreview",
-        "SinglePreview",
-        "MultiPreview",
-        "GlobalReference",
-    }
+    ours = {"NoPreview", "SinglePreview", "MultiPreview", "GlobalReference"}
+    assert ours <= set(result["step_median_s"]) and set(result["rows_per_step"]) == ours
+    # a preview solves more rows a step than the local method, which solves a few
+    rows = result["rows_per_step"]
+    assert rows["MultiPreview"] > rows["SinglePreview"] > rows["NoPreview"] > 0
+    split = result["split"]
+    assert split["delay_periods"] >= 1 and split["control_step_median_s"] > 0
+    assert split["previewer_hz"] == 1 / (0.01 * split["delay_periods"])
 
 
 def test_ga_benchmark_runs():

@@ -169,11 +169,11 @@ def test_peers_figure_and_table(short_comparison, tmp):
     assert len(table) == 2 + 3 and "| pa10-paper | PinkBarrier | True |" in table[3]
 
 
-def test_peer_benchmark_times_the_peers_and_no_preview():
+def test_controller_benchmark_times_the_peers_in_the_same_run():
     import subprocess
     import sys
 
-    script = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_peers.py"
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_controller.py"
     out = subprocess.run(
         [sys.executable, str(script), "--quick"],
         capture_output=True,
@@ -182,8 +182,9 @@ def test_peer_benchmark_times_the_peers_and_no_preview():
         timeout=600,
     )
     result = json.loads(out.stdout.strip().splitlines()[-1])
-    assert result["bench"] == "peers" and result["missing"] == []
-    assert set(result["step_median_s"]) == {"NoPreview", *PEER_NAMES}
+    assert result["bench"] == "controller" and result["missing_peers"] == []
+    assert set(PEER_NAMES) < set(result["step_median_s"])
+    assert not set(PEER_NAMES) & set(result["rows_per_step"])  # they solve no chart rows
 
 
 def test_a_missing_peer_is_named_with_the_extra_to_install():
