@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from multipreview.chart import HandTarget
 from multipreview.config import check_fields, require
 from multipreview.field import ChartField
 from multipreview.ga import GAConfig, GeneticAlgorithm, Peak
@@ -70,6 +71,10 @@ class PreviewConfig:
         on_no_sequence: ``"local"``: with no safe sequence, steer this period as the
             local method does (NoPreview's gradient, the safety term and the monitor
             still acting) and record a ``fallback`` event; ``"stop"``: stop the hand.
+        rotate: a work budget: each period only one GA steps (GA ``n mod p`` at period
+            n), and the others' peaks are those of their last step (found at a target
+            at most ``p - 1`` periods old; the transition checks re-solve every
+            checked point at its own time). Cuts the GAs' work per period by p.
     """
 
     previews: int = 3
@@ -84,6 +89,7 @@ class PreviewConfig:
     max_step_deg: float = 5.0
     min_step_deg: float = 0.25
     on_no_sequence: str = "local"
+    rotate: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -202,6 +208,7 @@ class MultiPreview(Controller):
         )
         self._local: list[Peak | None] = [None] * self.previews
         self._via: dict[int, NDArray[np.float64]] = {}
+        self._peaks: list[list[Peak] | None] = [None] * self.previews
 
     @classmethod
     def from_settings(
@@ -221,6 +228,7 @@ class MultiPreview(Controller):
         """Converge each GA at its first future time, from a new population."""
         self._steps = 0
         self._local = [None] * self.previews
+        self._peaks = [None] * self.previews
         for ga, tf in zip(self.gas, self.future_times(state.t), strict=True):
             ga.solve(self.path.target(float(tf)), fresh=True)
 
@@ -242,26 +250,35 @@ class MultiPreview(Controller):
     def stages(self, state: ControlState) -> list[Stage]:
         """Step the GAs and gather each future time's candidates (module docstring, 2)."""
         q = np.asarray(state.conf.q)
-        fresh = self._steps % self.config.reevaluate_every == 0
-        self._steps += 1
         prev = Peak(q[self.field.redundant_index].copy(), q.copy(), -np.inf)  # the arm itself
         hold = prev
         out = []
         for i, tf in enumerate(self.future_times(state.t)):
             target = self.path.target(float(tf))
-            res = self.gas[i].step(target, self.config.generations, fresh)
+            peaks = self._ga_peaks(i, target)
             local = self._own_basin(i, prev, float(tf))
             if np.isfinite(local.S):
                 prev = local
             held = self._field.solve_from(hold.z, target, hold.q)
             if np.isfinite(held.S[0]):
                 hold = Peak(hold.z, held.Q[0], float(held.S[0]))
-            pool = [(local, "own"), (hold, "hold")] + [(p, "peak") for p in res.peaks]
+            pool = [(local, "own"), (hold, "hold")] + [(p, "peak") for p in peaks]
             pool = [(c, k) for c, k in pool if c.S > 0]
             confs = [Configuration(self.robot, c.q) for c, _ in pool]
             keep = unique_shapes(confs, self.config.shape_tolerance)[: self.config.candidates]
             out.append(Stage(float(tf), [pool[j][0] for j in keep], [pool[j][1] for j in keep]))
+        self._steps += 1
         return out
+
+    def _ga_peaks(self, i: int, target: HandTarget) -> list[Peak]:
+        """GA i's peaks: stepped at ``target`` this period, or (``rotate``) its last ones."""
+        n, p = self._steps, self.previews
+        last = self._peaks[i]
+        if self.config.rotate and last is not None and n % p != i:
+            return last
+        fresh = n % self.config.reevaluate_every == 0
+        self._peaks[i] = self.gas[i].step(target, self.config.generations, fresh).peaks
+        return self._peaks[i] or []
 
     def _move_safe(self, state: ControlState, stages: list[Stage], k: int, a: int, b: int) -> bool:
         """The transition predicate of the selection: stage k-1's candidate a -> stage k's b."""
