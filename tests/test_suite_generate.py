@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -101,3 +102,27 @@ def test_a_time_out_is_unknown(tmp_path):
     rep = generate_suite(PROFILES["planar4"], 1, 0, tmp_path)
     lab = feasibility(rep.files[0], timeout_s=0.05)
     assert lab.label == "unknown" and "0.05 s" in lab.reason
+
+
+def test_a_hand_link_inside_an_obstacle_is_found():
+    """The check behind ``hand_in_obstacle``: Coal on the last joint's shapes only."""
+    from multipreview import load_robot
+    from multipreview.kinematics import Configuration
+    from multipreview.scene import parse_scene
+    from multipreview.suite.generate import _hand_touches_obstacle
+
+    robot = load_robot("panda_collision")
+    q = np.radians([0.0, -30.0, 0.0, -120.0, 0.0, 90.0, 45.0])
+    conf = Configuration(robot, q)
+    hand = conf.data.oMi[robot.nq].translation
+    elbow = conf.data.oMi[4].translation
+
+    def scene(role: str, at) -> object:
+        box = {"name": "b", "type": "box", "size": [0.05] * 3, "xyz": list(at), "role": role}
+        target = {"name": "t", "type": "box", "size": [0.1] * 3, "xyz": [0.0, 0.9, 0.1]}
+        shapes = [target, box] if role == "obstacle" else [box]
+        return parse_scene({"safety_distance": 0.1, "shapes": shapes}, Path("t.toml"))
+
+    assert _hand_touches_obstacle(robot, scene("obstacle", hand), q)
+    assert not _hand_touches_obstacle(robot, scene("target", hand), q)  # it works on that
+    assert not _hand_touches_obstacle(robot, scene("obstacle", elbow), q)  # not the hand

@@ -83,9 +83,31 @@ def _mj_geom(shape: Shape) -> tuple[mujoco.mjtGeom, list[float]]:
     )
 
 
+def _lock_other_joints(urdf: str, keep: list[str]) -> str:
+    """The URDF with every movable joint not in ``keep`` made fixed (at q = 0).
+
+    Our robot model locks joints outside the chain to the hand (a gripper's fingers) at
+    Pinocchio's neutral configuration, 0 for them; a fixed joint at its origin is that.
+    """
+
+    def fix(match: re.Match[str]) -> str:
+        tag = match.group(0)
+        name = re.search(r'\bname\s*=\s*"([^"]*)"', tag)
+        if name is None or name.group(1) in keep:
+            return tag
+        return re.sub(r'\btype\s*=\s*"[^"]*"', 'type="fixed"', tag)
+
+    urdf = re.sub(r"<joint\b[^>]*>", fix, urdf)
+    return re.sub(r"<mimic\b[^>]*/>", "", urdf)  # a fixed joint mimics nothing
+
+
 def _robot_spec(robot: Robot) -> mujoco.MjSpec:
-    """The robot's URDF as a MuJoCo spec (static links kept, cylinders as capsules)."""
-    urdf, count = re.subn(r"(<robot\b[^>]*>)", r"\1" + _COMPILER, robot.urdf, count=1)
+    """The robot's URDF as a MuJoCo spec (static links kept, cylinders as capsules).
+
+    Joints outside the chain to the hand are fixed (:func:`_lock_other_joints`).
+    """
+    urdf = _lock_other_joints(robot.urdf, list(robot.joint_names))
+    urdf, count = re.subn(r"(<robot\b[^>]*>)", r"\1" + _COMPILER, urdf, count=1)
     if not count:
         raise PeerError(f"MinkAvoid: no <robot> element in the URDF of {robot.name!r}")
     try:

@@ -48,7 +48,10 @@ A candidate is rejected (reasons, in the order checked):
   neighbour of q(0), 2 deg away);
 - ``target_on_base``: the target comes within 0.15 m of the base axis;
 - ``obstacle_on_path``: an obstacle comes within 0.05 m of the hand path;
-- ``start_collision``: q(0) has S <= 0 (a link within reach of the scene).
+- ``start_collision``: q(0) has S <= 0 (a link within reach of the scene);
+- ``hand_in_obstacle``: at q(0) a shape of the hand link (the link of the last
+  joint, which S does not measure: it works on the target) touches an obstacle
+  (added in generator version 2; the peers' barriers refused such starts).
 """
 
 from __future__ import annotations
@@ -63,6 +66,7 @@ from typing import Any, NamedTuple
 
 import coal
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from multipreview.chart import (
@@ -80,13 +84,14 @@ from multipreview.robot import Robot, load_robot
 from multipreview.scene import Scene, parse_scene
 from multipreview.suite import SuiteError
 
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 REJECTION_REASONS = (
     "out_of_reach",
     "chart",
     "target_on_base",
     "obstacle_on_path",
     "start_collision",
+    "hand_in_obstacle",
 )
 
 
@@ -380,6 +385,28 @@ def _clear_of_path(scene: Scene, path: HandPath, clearance: float = 0.05) -> boo
     return True
 
 
+def _hand_touches_obstacle(robot: Robot, scene: Scene, q: NDArray[np.float64]) -> bool:
+    """A collision shape on the last joint (the hand link) touches an obstacle at ``q``."""
+    model, geoms = robot.model, robot.collision_model
+    data, gdata = model.createData(), pin.GeometryData(geoms)
+    pin.updateGeometryPlacements(model, data, geoms, gdata, q)
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    hand = [
+        (obj.geometry, coal.Transform3s(gdata.oMg[k]))
+        for k, obj in enumerate(geoms.geometryObjects)
+        if obj.parentJoint == robot.nq
+    ]
+    for shape in scene.shapes:
+        if shape.role == "target":
+            continue
+        tf = coal.Transform3s(shape.rotation, shape.translation)
+        for geom, T in hand:
+            res.clear()
+            if coal.distance(shape.coal_geometry(), tf, geom, T, req, res) <= 0:
+                return True
+    return False
+
+
 def _anchor(robot: Robot, Q: NDArray[np.float64], rng: np.random.Generator) -> NDArray[np.float64]:
     """A random point of a random moving intermediate link at a random path time [m]."""
     tips = Configuration(robot, Q[int(rng.integers(len(Q)))]).tip_positions()
@@ -428,6 +455,8 @@ def draw_candidate(
     S = make_evaluator(robot, task, scene, "fast").evaluate(Q[0]).S[0]
     if not S > 0:
         raise Rejected("start_collision")
+    if _hand_touches_obstacle(robot, scene, Q[0]):
+        raise Rejected("hand_in_obstacle")
     return Candidate(table, shapes, Q[0])
 
 
