@@ -25,6 +25,7 @@ from multipreview.scenario import ScenarioError, load_scenario
 from multipreview.simulation import simulate
 
 PEER_NAMES = ("PinkBarrier", "MinkAvoid")
+ROOT = Path(__file__).resolve().parents[1]
 
 #: only a far-away target: nothing near the arm
 FAR = 'name = "far"\nrole = "target"\ntype = "sphere"\nradius = 0.05\nxyz = [3.0, 3.0, 3.0]'
@@ -201,3 +202,18 @@ def test_a_missing_peer_is_named_with_the_extra_to_install():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
     ).stdout
     assert "'PinkBarrier'" in out and "multipreview[peers]" in out and "MinkAvoid" in out
+
+
+def test_mujoco_model_of_a_gripper_arm_locks_the_fingers():
+    """The Panda's finger joints are outside our chain: fixed in MuJoCo, as Pinocchio locks them."""
+    import mujoco
+
+    scen = load_scenario(str(ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"))
+    mj = build_mujoco_scene(scen.robot, scen.scene)
+    assert mj.model.nq == scen.robot.nq == 7
+    d = mujoco.MjData(mj.model)
+    for q in scen.robot.random_configurations(5, np.random.default_rng(1)):
+        d.qpos[mj.qpos] = q
+        mujoco.mj_kinematics(mj.model, d)
+        hand = Configuration(scen.robot, q).hand_placement()
+        assert np.allclose(d.xpos[mj.hand_body], hand.translation, atol=1e-9)
