@@ -371,7 +371,10 @@ def test_potential_of_coal_failure_is_finite():
 
 @pytest.mark.parametrize("backend", ["reference", "fast"])
 def test_cylinder_obstacle_gives_finite_S(tmp_path, pa10, backend):
-    """Coal returns -1.8e308 for some capsule-in-cylinder penetrations: clamped, S finite."""
+    """Coal returns -1.8e308 for some capsule-in-cylinder penetrations: clamped, S finite.
+
+    The fast backend computes cylinders in its kernel (no Coal, no failure): finite too.
+    """
     scene = load_scene(
         _scene(tmp_path, 'type = "cylinder"\nradius = 0.3\nlength = 1.5\nxyz = [0, 0, 0.75]')
     )
@@ -381,7 +384,8 @@ def test_cylinder_obstacle_gives_finite_S(tmp_path, pa10, backend):
         warnings.simplefilter("error")
         e = ev.evaluate(Q)
         S = ev(Q)
-    assert np.any(e.distances == -MAX_PENETRATION)  # the Coal failure happened, and is clamped
+    if backend == "reference":  # the Coal failure happened, and is clamped
+        assert np.any(e.distances == -MAX_PENETRATION)
     assert np.all(np.isfinite(e.S)) and np.all(np.isfinite(S)) and np.all(e.feasible)
     assert np.all(e.distances >= -MAX_PENETRATION) and np.all(np.isfinite(e.potential))
     assert np.all(S[np.min(e.distances, axis=1) < 0] < 0)
