@@ -50,6 +50,8 @@ class Gains:
         K_s: rate of the safety term's barrier on the potential [1/s] (0: off, Eq. 27).
         margin: the barrier's distance as a fraction of d_s (Phi_m is Phi there).
         h: central-difference step of the potential's gradient [rad].
+        K_l: rate of the joint-limit barrier [1/s] (0: off).
+        limit_margin: the joint-limit barrier's band inside each limit [rad].
     """
 
     K_p: float = 20.0
@@ -57,6 +59,8 @@ class Gains:
     K_s: float = 5.0
     margin: float = 0.3
     h: float = 1e-3
+    K_l: float = 5.0
+    limit_margin: float = 0.05
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -65,6 +69,9 @@ class Gains:
         require(self.K_s >= 0, self, "K_s", ">= 0 [1/s]", self.K_s)
         require(0 <= self.margin < 1, self, "margin", "in [0, 1)", self.margin)
         require(0 < self.h < 0.1, self, "h", "in (0, 0.1) [rad]", self.h)
+        require(self.K_l >= 0, self, "K_l", ">= 0 [1/s]", self.K_l)
+        ok = 0 <= self.limit_margin < 0.5
+        require(ok, self, "limit_margin", "in [0, 0.5) [rad]", self.limit_margin)
 
     def barrier_potential(self) -> float:
         """Phi_m: the potential at ``margin * d_s`` (formulation Sec. 3)."""
@@ -140,6 +147,7 @@ class Controller(ABC):
         self.gains = gains or Gains()
         self.E = np.zeros(self.robot.nq)
         self.E[field.redundant_index] = 1.0
+        self._last_t: float | None = None  # the last step's time: the period, for the feed-forward
 
     @classmethod
     def from_settings(
@@ -160,6 +168,7 @@ class Controller(ABC):
 
     def reset(self, q0: NDArray[np.float64], t0: float = 0.0) -> None:
         """Prepare for a run from ``q0`` at ``t0`` [s] (GA populations, offline plans)."""
+        self._last_t = None
         self.prepare(ControlState(float(t0), Configuration(self.robot, q0)))
 
     def prepare(self, state: ControlState) -> None:  # noqa: B027 - optional hook
@@ -170,9 +179,22 @@ class Controller(ABC):
         """Choose ``q_ref`` and report the imaginary manipulators (:meth:`step` adds ``dq``)."""
 
     def hand_velocity(self, state: ControlState) -> NDArray[np.float64]:
-        """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)``."""
-        target = self.path.target(state.t)
-        feed = np.concatenate([self.path.velocity_at(state.t), np.zeros(3)])
+        """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)``.
+
+        ``dr_d`` is the path's secant over one control period,
+        ``(r_d(t + dt) - r_d(t)) / dt`` with dt the time since the last step (the
+        tangent at the first step): the hand then follows a corner of the path, where
+        the tangent jumps, without the lag ``|jump| / K_p`` the tangent gives.
+        """
+        t, last = state.t, self._last_t
+        self._last_t = t
+        target = self.path.target(t)
+        dt = t - last if last is not None and t > last else 0.0
+        if dt > 0:
+            linear = (self.path.position(t + dt) - target.position) / dt
+        else:
+            linear = self.path.velocity_at(t)
+        feed = np.concatenate([linear, np.zeros(3)])
         return np.asarray(
             feed[self.task.rows] - self.gains.K_p * task_residual(state.conf, self.task, target)
         )
@@ -189,7 +211,45 @@ class Controller(ABC):
         P = np.eye(self.robot.nq) - Jp @ Jn
         dq_task = Jp @ self.hand_velocity(state)
         v = self.gains.K_v * self.E * (out.q_ref - state.conf.q)
+        v = self.joint_limits(state, v, P, dq_task)
         out.dq_task, out.dq_null = dq_task, P @ self.safety(state, v, P)
+        return out
+
+    def joint_limits(
+        self,
+        state: ControlState,
+        v: NDArray[np.float64],
+        P: NDArray[np.float64],
+        dq_task: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """The joint-limit barrier: ``v`` changed so that no joint runs into its limit.
+
+        For each joint j within ``limit_margin`` of a limit, with gap ``g_j`` to it
+        (``q_j - lower_j`` or ``upper_j - q_j``), the least change of ``v`` along
+        row j of ``P`` (redundant columns) for which
+        ``dg_j/dt >= -K_l (g_j - limit_margin)``: the same control-barrier form as the
+        safety term, on the joint's gap instead of the potential; joints taken
+        nearest first, each on the ``v`` the previous ones left. Without it the hand
+        part drives a joint into its limit, where the simulation clips it and the
+        hand leaves the path.
+        """
+        g = self.gains
+        if g.K_l == 0:
+            return v
+        q, red = np.asarray(state.conf.q), self.field.redundant_index
+        lower, upper = self.robot.lower, self.robot.upper
+        gaps = np.minimum(q - lower, upper - q)
+        out = v.copy()
+        for j in np.argsort(gaps, kind="stable"):
+            if gaps[j] >= g.limit_margin:
+                break
+            sign = 1.0 if q[j] - lower[j] <= upper[j] - q[j] else -1.0  # dg/dt = sign * dq_j
+            c = sign * P[j, red]
+            cc = float(c @ c)
+            rate = sign * (dq_task[j] + float(P[j] @ out))
+            need = -g.K_l * (gaps[j] - g.limit_margin)
+            if cc > 1e-12 and rate < need:
+                out[red] += (need - rate) / cc * c
         return out
 
     def potential_gradient(self, state: ControlState, phi: float) -> NDArray[np.float64]:
