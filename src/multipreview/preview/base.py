@@ -20,6 +20,11 @@ potential fall below ``Phi_m``, the potential at ``margin * d_s``, faster than a
 rate ``K_s``, and pushes the links back out below it. Eq. 27 alone only attracts,
 and lets S slide to 0 between peaks; with the term, the safety monitor is the last
 line of defence, not what ends runs. It acts only inside ``d_s`` (Phi < 0).
+
+Before it, :meth:`Controller.joint_limits` adds the same control-barrier form on
+each joint's gap to its nearer limit (``K_l``, ``limit_margin``), and ``dr_d`` is
+the path's secant over the period (:meth:`Controller.hand_velocity`); the README's
+"The control law" gives the reasons.
 """
 
 from __future__ import annotations
