@@ -66,6 +66,20 @@ def test_report_command_writes_json_markdown_and_figures(tmp_path, capsys):
     assert "| pa10 | MultiPreview vs NoPreview | 2 | 1 / 1 / 0 | 1 / 1 / 0 |" in md
     assert doc["paired_by_robot"]["planar4"]["MultiPreview vs NoPreview"]["pairs"] == 1
     assert "# Sweep report" in capsys.readouterr().out
+    assert mp["runs_with_collision"] == 0 and mp["step_median_s"] == pytest.approx(0.001)
+
+
+def test_a_variant_is_paired_with_its_base_and_safety_columns_are_reported(tmp_path):
+    rows = [dict(r) for r in ROWS[:4]]
+    rows += [{**r, "controller": "MultiPreview@preview.blend=mean", "mean_S_full": 0.4,
+              "collisions": 2, "min_potential": -1200.0} for r in ROWS[:4:2]]  # fmt: skip
+    write_results(tmp_path / "results.csv", rows)
+    assert main(["report", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "report.json").read_text())
+    pair = doc["paired"]["MultiPreview@preview.blend=mean vs MultiPreview"]
+    assert pair["pairs"] == 2 and pair["mean_S_full"] == {"wins": 1, "ties": 0, "losses": 1}
+    v = doc["controllers"]["MultiPreview@preview.blend=mean"]
+    assert v["runs_with_collision"] == 2 and v["min_potential"] == -1200.0
 
 
 def test_report_without_results_is_an_error(tmp_path, capsys):

@@ -55,13 +55,30 @@ def _float(text: str) -> float:
     return float(text) if text not in ("", None) else float("nan")
 
 
+def _finite(rows: Sequence[dict[str, str]], key: str) -> list[float]:
+    """The finite values of column ``key`` over the runs without an error."""
+    values = [_float(r[key]) for r in rows if not r["error"]]
+    return [x for x in values if math.isfinite(x)]
+
+
+def _median(values: list[float]) -> float | None:
+    if not values:
+        return None
+    v, n = sorted(values), len(values)
+    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+
+
 def controller_stats(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
-    """Runs, feasible runs, completed (of the feasible), rate, Wilson 95 %, mean of mean_S_full."""
+    """Runs, feasible runs, completed (of the feasible), rate, Wilson 95 %, mean of mean_S_full.
+
+    Also: runs with a collision, the worst potential of any run (min Phi; -1000 is
+    contact), the median over runs of the max hand error [m] and of the step median [s].
+    """
     feasible = [r for r in rows if r["feasible"] == "feasible"]
     done = sum(r["completed"] == "True" for r in feasible)
     ci = wilson(done, len(feasible))
-    s = [_float(r["mean_S_full"]) for r in rows if not r["error"]]
-    s = [x for x in s if math.isfinite(x)]
+    s = _finite(rows, "mean_S_full")
+    phi = _finite(rows, "min_potential")
     return {
         "runs": len(rows),
         "feasible_runs": len(feasible),
@@ -71,6 +88,10 @@ def controller_stats(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
         "ci_high": None if math.isnan(ci.high) else ci.high,
         "mean_S_full": sum(s) / len(s) if s else None,
         "errors": sum(bool(r["error"]) for r in rows),
+        "runs_with_collision": sum(x > 0 for x in _finite(rows, "collisions")),
+        "min_potential": min(phi) if phi else None,
+        "max_hand_error_median_m": _median(_finite(rows, "max_hand_error_m")),
+        "step_median_s": _median(_finite(rows, "step_time_median_s")),
     }
 
 
@@ -127,7 +148,10 @@ def label_reasons(scenario_files: Sequence[str]) -> dict[str, dict[str, str]]:
 
 
 def _pairs(rows: Sequence[dict[str, str]], names: Sequence[str]) -> dict[str, Any]:
-    return {f"{a} vs {b}": paired(rows, a, b) for a, b in PAIRS if a in names and b in names}
+    """:data:`PAIRS`, and each controller variant ``BASE@...`` against its base."""
+    pairs = [(a, b) for a, b in PAIRS if a in names and b in names]
+    pairs += [(n, n.split("@")[0]) for n in names if "@" in n and n.split("@")[0] in names]
+    return {f"{a} vs {b}": paired(rows, a, b) for a, b in pairs}
 
 
 def build_report(out: Path) -> dict[str, Any]:
@@ -171,6 +195,22 @@ def _fmt(x: Any, spec: str = ".3f") -> str:
     return "-" if x is None else format(x, spec)
 
 
+def _scaled(x: float | None, k: float, spec: str) -> str:
+    return "-" if x is None else format(x * k, spec)
+
+
+def _stats_row(robot: str, name: str, s: dict[str, Any]) -> str:
+    """One row of the per-robot table."""
+    return (
+        f"| {robot} | {name} | {s['runs']} | {s['feasible_runs']} | {s['completed']} | "
+        f"{_fmt(s['completion_rate'])} | [{_fmt(s['ci_low'])}, {_fmt(s['ci_high'])}] | "
+        f"{_fmt(s['mean_S_full'], '.4f')} | {s['runs_with_collision']} | "
+        f"{_scaled(s['min_potential'], 1.0, '.1f')} | "
+        f"{_scaled(s['max_hand_error_median_m'], 1e3, '.3f')} | "
+        f"{_scaled(s['step_median_s'], 1e3, '.2f')} | {s['errors']} |"
+    )
+
+
 def report_markdown(doc: dict[str, Any], figures: Sequence[str]) -> str:
     """``report.md``: per robot and controller, paired comparisons, labels, generation."""
     labels = ", ".join(f"{k} {v}" for k, v in doc["labels"].items())
@@ -181,17 +221,17 @@ def report_markdown(doc: dict[str, Any], figures: Sequence[str]) -> str:
         "",
         "Completion counts runs on `feasible` scenes only (Wilson 95 % interval).",
         "",
+        "Min Phi: the worst potential of any run (-1000: contact); hand error and step: "
+        "medians over the runs of each run's max and median.",
+        "",
         "| robot | controller | runs | feasible runs | completed | completion rate "
-        "| 95 % CI | mean S (full) | errors |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| 95 % CI | mean S (full) | collisions | min Phi | hand error [mm] | step [ms] "
+        "| errors |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for robot, ctrls in doc["by_robot"].items():
         for name, s in ctrls.items():
-            lines.append(
-                f"| {robot} | {name} | {s['runs']} | {s['feasible_runs']} | {s['completed']} | "
-                f"{_fmt(s['completion_rate'])} | [{_fmt(s['ci_low'])}, {_fmt(s['ci_high'])}] | "
-                f"{_fmt(s['mean_S_full'], '.4f')} | {s['errors']} |"
-            )
+            lines.append(_stats_row(robot, name, s))
     if doc["paired"]:
         lines += [
             "",
