@@ -36,6 +36,18 @@ def test_controller_benchmark_runs():
     assert split["previewer_hz"] == 1 / (0.01 * split["delay_periods"])
 
 
+def test_step_profile_splits_the_whole_step():
+    out = subprocess.run(
+        [sys.executable, str(BENCH / "profile_step.py"), "--duration", "0.1"],
+        capture_output=True, text=True, check=True, timeout=600,
+    )  # fmt: skip
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert result["bench"] == "profile_step" and result["steps"] == 11
+    share = result["share"]
+    assert sum(share.values()) == pytest.approx(1.0)
+    assert all(v > 0 for v in share.values()), share  # every part ran, none counted twice
+
+
 def test_ga_benchmark_runs():
     result = _run("bench_ga.py")
     assert result["bench"] == "ga" and set(result["generation_s"]) == {"16", "64"}
