@@ -38,3 +38,31 @@ def test_rotate_steps_one_ga_a_period_and_keeps_the_others_peaks():
         plain.stages(ControlState(0.01 * n, state.conf))
     assert rows_rotate < 0.8 * (plain.field.evaluations - rows1)
     assert np.all([ga.generations for ga in plain.gas] == np.array(gens0) + 2 * p + 1)
+
+
+def test_hill_cache_reuses_verdicts_while_the_genes_stay_and_forgets_them_after():
+    from multipreview.field import ChartField
+    from multipreview.ga import GAConfig, GeneticAlgorithm
+
+    scen = load_scenario("planar4")
+    target = scen.path.target(3.0)
+    rows = {}
+    for keep in (0, 5):
+        field = scen.field("fast")
+        config = GAConfig(seed=2, hill_cache=keep)
+        ga = GeneticAlgorithm(ChartField(field.chart, field.evaluator), config)
+        ga.solve(target, max_generations=30)
+        n0 = ga.field.evaluations
+        first = ga.peaks()
+        n1 = ga.field.evaluations
+        again = ga.peaks()
+        n2 = ga.field.evaluations
+        assert n1 > n0  # the first call tests hills
+        assert [p.z.tolist() for p in again] == [p.z.tolist() for p in first]
+        rows[keep] = n2 - n1
+        if keep:
+            ga.generations += keep + 1  # the verdicts are now too old
+            ga.peaks()
+            assert ga.field.evaluations > n2
+    assert rows[0] > 0  # without the cache: tested again
+    assert rows[5] == 0  # with it: no hill-valley row

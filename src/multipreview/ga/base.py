@@ -58,6 +58,9 @@ class GAConfig:
             and immigrants (None: ``ik_iterations``). A lower cap makes hopeless
             rows cheaper but can turn a slow convergence into an infeasible child,
             so it changes runs: off by default.
+        hill_cache: a work budget: keep each hill-valley verdict of :meth:`peaks`
+            for this many generations and reuse it while both peaks keep their genes
+            exactly (the verdict was found at the target of then; 0: off).
     """
 
     population: int = 64
@@ -68,6 +71,7 @@ class GAConfig:
     seed: int = 0
     fused: bool = True
     child_iterations: int | None = None
+    hill_cache: int = 0
 
     def __post_init__(self) -> None:
         """Check every field; ints must be ints, floats finite numbers, each in its range.
@@ -75,7 +79,12 @@ class GAConfig:
         Raises:
             MultipreviewError: the first bad field, named with its valid range.
         """
-        ints = {"population": (4, 100_000), "ik_iterations": (1, 1000), "seed": (0, None)}
+        ints = {
+            "population": (4, 100_000),
+            "ik_iterations": (1, 1000),
+            "seed": (0, None),
+            "hill_cache": (0, None),
+        }
         for name, (low, high) in ints.items():
             value = getattr(self, name)
             valid = f"an int >= {low}" + (f" and <= {high}" if high is not None else "")
@@ -206,6 +215,8 @@ class GeneticAlgorithm:
         self.evaluations = 0
         self.generations = 0
         self._fused: bool | None = None
+        #: hill-valley verdicts by the genes of (better, worse): (verdict, generation)
+        self._hill_cache: dict[tuple[bytes, bytes], tuple[bool, int]] = {}
 
     @property
     def fused(self) -> bool:
@@ -404,6 +415,8 @@ class GeneticAlgorithm:
         cands.sort(key=lambda p: -p.S)
         accepted: list[int] = []
         hill: dict[tuple[int, int], bool] = {}
+        keep, now = self.config.hill_cache, self.generations
+        self._hill_cache = {k: v for k, v in self._hill_cache.items() if now - v[1] <= keep}
         j = 0
         while j < len(cands) and len(accepted) < max_peaks:
             decided = self._on_accepted_hill(cands, j, accepted, hill, merge)
@@ -463,13 +476,21 @@ class GeneticAlgorithm:
             for i in accepted
             if (i, j) not in known and 1e-2 <= np.max(np.abs(cands[i].z - cands[j].z)) < 3 * r
         ]
-        assert self._target is not None and pairs
-        frac = np.array([0.25, 0.5, 0.75])[:, None]
-        Z = np.concatenate([cands[j].z + frac * (cands[i].z - cands[j].z) for i, j in pairs])
-        Q0 = np.repeat(np.array([cands[j].q for _, j in pairs]), 3, axis=0)
-        S = self.fitness(Z, np.ascontiguousarray(Q0), self._target).S.reshape(-1, 3)
-        # an infeasible gap (-inf) is a valley
-        return {p: bool(np.all(S[n] >= cands[p[1]].S)) for n, p in enumerate(pairs)}
+        key = {p: (cands[p[0]].z.tobytes(), cands[p[1]].z.tobytes()) for p in pairs}
+        out = {p: self._hill_cache[key[p]][0] for p in pairs if key[p] in self._hill_cache}
+        pairs = [p for p in pairs if p not in out]
+        assert self._target is not None and (pairs or out)
+        if pairs:
+            frac = np.array([0.25, 0.5, 0.75])[:, None]
+            Z = np.concatenate([cands[j].z + frac * (cands[i].z - cands[j].z) for i, j in pairs])
+            Q0 = np.repeat(np.array([cands[j].q for _, j in pairs]), 3, axis=0)
+            S = self.fitness(Z, np.ascontiguousarray(Q0), self._target).S.reshape(-1, 3)
+            # an infeasible gap (-inf) is a valley
+            for n, p in enumerate(pairs):
+                out[p] = bool(np.all(S[n] >= cands[p[1]].S))
+                if self.config.hill_cache:
+                    self._hill_cache[key[p]] = (out[p], self.generations)
+        return out
 
     def _same_hill(self, better: Peak, worse: Peak) -> bool:
         """Hill-valley test between two peaks at the current target."""
