@@ -66,3 +66,26 @@ def test_hill_cache_reuses_verdicts_while_the_genes_stay_and_forgets_them_after(
             assert ga.field.evaluations > n2
     assert rows[0] > 0  # without the cache: tested again
     assert rows[5] == 0  # with it: no hill-valley row
+
+
+def test_rotate_re_evaluates_each_ga_every_reevaluate_every_of_its_own_steps():
+    """p = 2 and reevaluate_every = 2 share a factor: counted in periods, GA 1 never would."""
+    scen = load_scenario("planar4")
+    name = "MultiPreview@preview.rotate=true@preview.previews=2@preview.reevaluate_every=2"
+    ctrl = scen.controller(name)
+    assert isinstance(ctrl, MultiPreview)
+    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
+    ctrl.prepare(state)
+    flags: list[list[bool]] = [[], []]
+    for i, ga in enumerate(ctrl.gas):
+        step = ga.step
+
+        def spy(target, generations=1, reevaluate=True, _i=i, _step=step):
+            flags[_i].append(reevaluate)
+            return _step(target, generations, reevaluate)
+
+        ga.step = spy  # type: ignore[method-assign]
+    for n in range(12):
+        ctrl.stages(ControlState(0.01 * n, state.conf))
+    assert flags[0] == [True, False] * 3  # steps at periods 0, 2, ..., 10
+    assert flags[1] == [True] + [False, True] * 3  # at 0 (no peaks yet), then 1, 3, ..., 11

@@ -135,6 +135,13 @@ def test_controller_variants_override_one_setting_each():
         "MultiPreview@blend=mean": r"not TABLE.key=value with TABLE one of 'controller', 'ga'",
         "Multi@preview.blend=mean": r"unknown controller 'Multi'; controllers are:",
     }
+    bad["MultiPreview@preview.weights=abc"] = r"\[preview\]: a value of the wrong kind"
     for name, match in bad.items():
         with pytest.raises(ScenarioError, match=match):
             scen.controller(name)
+    # a list value keeps its commas on the command line
+    from multipreview.preview.registry import split_names
+
+    names = split_names("NoPreview,MultiPreview@preview.weights=[0.2, 0.3,0.5]")
+    assert names == ["NoPreview", "MultiPreview@preview.weights=[0.2, 0.3,0.5]"]
+    assert scen.controller(names[1]).config.weights == (0.2, 0.3, 0.5)

@@ -53,3 +53,25 @@ def test_split_config_is_validated(planar):
         planar.controller("SplitPreview@split.delay=0")
     with pytest.raises(Exception, match="delay"):
         SplitConfig(delay=0)
+
+
+def test_a_published_fallback_is_the_local_method_at_the_present_state(planar):
+    """The local reference is relative to q: used late, it would pull the arm back."""
+    from multipreview.preview import ControlOutput
+    from multipreview.preview.no_preview import gradient_reference
+
+    class NoSequence(MultiPreview):
+        def reference(self, state):
+            q = np.asarray(state.conf.q)
+            return ControlOutput(q.copy(), fallback="no safe reachable sequence (test)")
+
+    multi = planar.controller("MultiPreview")
+    previewer = NoSequence(multi.path, multi.field, multi.gains, multi.config, None, multi.local)
+    split = SplitPreview(previewer, SplitConfig(delay=4))
+    states = _states(planar, 8)
+    split.prepare(states[0])
+    for s in states[1:]:
+        out = split.reference(s)
+        assert out.fallback
+        want = gradient_reference(split.field, split.path, s, previewer.local)
+        assert np.array_equal(out.q_ref, want)

@@ -125,3 +125,6 @@ def test_a_sweep_takes_controller_variants(scenes, tmp_path):
     assert [r["controller"] for r in rows] == [name] and not rows[0]["error"]
     with pytest.raises(SuiteError, match=r"unknown controller\(s\) \['Nope@x.y=1'\]"):
         make_jobs(scenes, ["Nope@x.y=1"], [0])
+    # a misspelt setting is refused before any run, not one error row per job
+    with pytest.raises(SuiteError, match=r"unknown key\(s\) 'blnd'"):
+        make_jobs(scenes, ["MultiPreview@preview.blnd=mean"], [0])

@@ -80,8 +80,10 @@ def _seed(text: str) -> int:
 
 
 def _names(text: str) -> list[str]:
-    """Comma-separated names (argparse type); at least one."""
-    names = [v.strip() for v in text.split(",") if v.strip()]
+    """Comma-separated controller names (argparse type; variants' lists kept); at least one."""
+    from multipreview.preview.registry import split_names
+
+    names = split_names(text)
     if not names:
         raise argparse.ArgumentTypeError(f"expected comma-separated names, got {text!r}")
     return names

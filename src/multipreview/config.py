@@ -104,3 +104,5 @@ def from_table(cls: type[T], table: Any, where: str, **fixed: Any) -> T:
         return cls(**values, **fixed)
     except MultipreviewError as exc:
         raise ConfigError(f"{where}: {exc}") from exc
+    except (TypeError, ValueError) as exc:  # a value of the wrong kind deep in a check
+        raise ConfigError(f"{where}: a value of the wrong kind in {dict(table)!r}: {exc}") from exc

@@ -210,7 +210,7 @@ class Scenario:
                 f"unknown controller {base!r}; controllers are: {choices(controllers)}"
                 + missing_hint([base])
             )
-        settings = _with_overrides(self.settings, overrides, name)
+        settings = with_overrides(self.settings, overrides, name)
         if seed is not None:
             settings = dataclasses.replace(settings, ga=dataclasses.replace(settings.ga, seed=seed))
         return controllers[base].from_settings(self.path, self.field(backend), settings)
@@ -258,7 +258,7 @@ def _override_value(text: str) -> Any:
         return text
 
 
-def _with_overrides(
+def with_overrides(
     settings: ControllerSettings, overrides: list[str], name: str
 ) -> ControllerSettings:
     """``settings`` with a controller variant's ``table.key=value`` settings applied.

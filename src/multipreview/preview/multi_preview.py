@@ -74,7 +74,8 @@ class PreviewConfig:
         rotate: a work budget: each period only one GA steps (GA ``n mod p`` at period
             n), and the others' peaks are those of their last step (found at a target
             at most ``p - 1`` periods old; the transition checks re-solve every
-            checked point at its own time). Cuts the GAs' work per period by p.
+            checked point at its own time). Cuts the GAs' work per period by p; each GA
+            re-evaluates every ``reevaluate_every`` of its own steps.
     """
 
     previews: int = 3
@@ -209,6 +210,7 @@ class MultiPreview(Controller):
         self._local: list[Peak | None] = [None] * self.previews
         self._via: dict[int, NDArray[np.float64]] = {}
         self._peaks: list[list[Peak] | None] = [None] * self.previews
+        self._ga_steps = [0] * self.previews
 
     @classmethod
     def from_settings(
@@ -229,6 +231,7 @@ class MultiPreview(Controller):
         self._steps = 0
         self._local = [None] * self.previews
         self._peaks = [None] * self.previews
+        self._ga_steps = [0] * self.previews
         for ga, tf in zip(self.gas, self.future_times(state.t), strict=True):
             ga.solve(self.path.target(float(tf)), fresh=True)
 
@@ -272,11 +275,12 @@ class MultiPreview(Controller):
 
     def _ga_peaks(self, i: int, target: HandTarget) -> list[Peak]:
         """GA i's peaks: stepped at ``target`` this period, or (``rotate``) its last ones."""
-        n, p = self._steps, self.previews
         last = self._peaks[i]
-        if self.config.rotate and last is not None and n % p != i:
+        if self.config.rotate and last is not None and self._steps % self.previews != i:
             return last
-        fresh = n % self.config.reevaluate_every == 0
+        # re-evaluate every reevaluate_every of this GA's own steps (= periods unrotated)
+        fresh = self._ga_steps[i] % self.config.reevaluate_every == 0
+        self._ga_steps[i] += 1
         self._peaks[i] = self.gas[i].step(target, self.config.generations, fresh).peaks
         return self._peaks[i] or []
 

@@ -30,6 +30,21 @@ def split_variant(name: str) -> tuple[str, list[str]]:
     return base, settings
 
 
+def split_names(text: str) -> list[str]:
+    """Comma-separated controller names; commas inside ``[...]`` (a variant's list) kept.
+
+    ``"NoPreview,MultiPreview@preview.weights=[0.2,0.3,0.5]"`` gives two names.
+    """
+    names, depth, start = [], 0, 0
+    for k, ch in enumerate(text):
+        depth += (ch == "[") - (ch == "]")
+        if ch == "," and depth == 0:
+            names.append(text[start:k])
+            start = k + 1
+    names.append(text[start:])
+    return [n.strip() for n in names if n.strip()]
+
+
 def unknown_controllers(names: Sequence[str]) -> list[str]:
     """The names (variants by their base name) that are no available controller."""
     known = available_controllers()

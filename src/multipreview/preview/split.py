@@ -8,10 +8,17 @@ with the last published ``q_ref``. :class:`SplitPreview` simulates that
 deterministically: the previewer starts at period n on the state of period n,
 its answer is published at period ``n + delay`` and the next one starts there, so
 runs repeat bit for bit whatever the machine's speed. ``delay`` is set from the
-previewer's measured time (``benchmarks/bench_controller.py`` prints it); with
-``delay = 1`` the controller equals :class:`MultiPreview` run one period late.
+previewer's measured time (``benchmarks/bench_controller.py`` prints it). The
+previewer also runs once at the reset (its answer is published for the first
+``delay`` periods), so with ``delay = 1`` the controller is close to, not equal to,
+:class:`MultiPreview` one period late: its GAs are one generation ahead.
 
-Between publications ``q_ref`` ages from ``delay`` to ``2 delay - 1`` periods. The
+Between publications ``q_ref`` ages from ``delay`` to ``2 delay - 1`` periods; a
+``stop`` or a ``fallback`` is published with the answer, ``delay`` periods after the
+state that caused it (its reason names the previewer's time). A published fallback's
+reference is the local method's, which is relative to the present configuration
+(``q + gain grad S``), so the control step computes it each period from the state
+then, as a real split would (it is cheap). The
 simulation records each period's step time; the periods where the previewer ran
 are listed in :attr:`SplitPreview.previewer_periods`, so the control step's own
 time is the step time of the other periods.
@@ -32,6 +39,7 @@ from multipreview.field import ChartField
 from multipreview.path import HandPath
 from multipreview.preview.base import Controller, ControllerSettings, ControlOutput, ControlState
 from multipreview.preview.multi_preview import MultiPreview
+from multipreview.preview.no_preview import gradient_reference
 
 
 @dataclass(frozen=True)
@@ -101,5 +109,9 @@ class SplitPreview(Controller):
             self.previewer_periods.append(n)
         assert self._published is not None
         out = dataclasses.replace(self._published)
-        out.q_ref = out.q_ref.copy()
+        if out.fallback:  # the local method's reference is relative to q: take it now
+            local = self.previewer.local
+            out.q_ref = gradient_reference(self.field, self.path, state, local)
+        else:
+            out.q_ref = out.q_ref.copy()
         return out

@@ -18,6 +18,12 @@ def _names(text: str) -> list[str]:
     return [v.strip() for v in text.split(",") if v.strip()]
 
 
+def _controller_names(text: str) -> list[str]:
+    from multipreview.preview.registry import split_names
+
+    return split_names(text)
+
+
 def _ints(text: str) -> list[int]:
     try:
         return [int(v) for v in _names(text)]
@@ -191,7 +197,9 @@ def add_suite_commands(sub: Any) -> None:
     help_text = "run every scenario x controller x seed (local pool or Dask), resumable"
     p = sub.add_parser("sweep", help=help_text, description=help_text)
     p.add_argument("scenarios", nargs="+", help="scenario files, folders or .txt lists")
-    p.add_argument("--controllers", type=_names, required=True, help="comma-separated names")
+    p.add_argument(
+        "--controllers", type=_controller_names, required=True, help="comma-separated names"
+    )
     p.add_argument("--out", required=True, help="output folder (results.csv)")
     p.add_argument("--seeds", type=_ints, default=[0], help="GA seeds, e.g. 0,1,2 (default 0)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")

@@ -103,6 +103,24 @@ class Job:
         return (scenario_stem(self.scenario_file), self.controller, self.seed)
 
 
+def _check_variants(controllers: Sequence[str]) -> None:
+    """A variant's settings checked on the defaults before any run (form, table, key, kind).
+
+    Raises:
+        SuiteError: a malformed or unknown setting (values a scenario rejects still give
+            error rows).
+    """
+    from multipreview.preview import ControllerSettings
+    from multipreview.preview.registry import split_variant
+    from multipreview.scenario import ScenarioError, with_overrides
+
+    for name in controllers:
+        try:
+            with_overrides(ControllerSettings(), split_variant(name)[1], name)
+        except ScenarioError as exc:
+            raise SuiteError(str(exc)) from exc
+
+
 def make_jobs(
     scenarios: Sequence[str], controllers: Sequence[str], seeds: Sequence[int]
 ) -> list[Job]:
@@ -126,6 +144,7 @@ def make_jobs(
             f"unknown controller(s) {unknown}; controllers are: {list(available_controllers())}"
             + missing_hint(unknown)
         )
+    _check_variants(controllers)
     stems: dict[str, str] = {}
     for f in scenarios:
         other = stems.setdefault(scenario_stem(f), f)
