@@ -232,11 +232,18 @@ class Controller(ABC):
         For each joint j within ``limit_margin`` of a limit, with gap ``g_j`` to it
         (``q_j - lower_j`` or ``upper_j - q_j``), the least change of ``v`` along
         row j of ``P`` (redundant columns) for which
-        ``dg_j/dt >= -K_l (g_j - limit_margin)``: the same control-barrier form as the
-        safety term, on the joint's gap instead of the potential; joints taken
-        nearest first, each on the ``v`` the previous ones left. Without it the hand
-        part drives a joint into its limit, where the simulation clips it and the
-        hand leaves the path.
+        ``dg_j/dt >= -K_l (g_j - limit_margin)``: a control-barrier condition on the
+        joint's gap, as the safety term's is on the potential; joints taken nearest
+        first, each on the ``v`` the previous ones left. Without it the hand part
+        drives a joint into its limit, where the simulation clips it and the hand
+        leaves the path.
+
+        Known limits (review of 2026-12-14): it switches on at the band's edge, where
+        its condition is "stop approaching", so a joint arriving fast is stopped within
+        a period (the velocity is not continuous there); with two joints in the band
+        the sequential corrections can leave one violated where a joint solve would
+        not; the safety term after it, and the simulation's speed limiter, may undo
+        part of it (collision avoidance has the last word).
         """
         g = self.gains
         if g.K_l == 0:
