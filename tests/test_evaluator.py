@@ -89,7 +89,18 @@ def test_cylinders_in_the_kernel_agree_with_coal():
     _compare(a, b, "panda_collision")
 
 
-def test_fast_falls_back_to_coal_for_meshes(panda):
+def test_panda_loads_its_primitive_collision_model(panda):
+    """``panda`` is example-robot-data's panda_collision: spheres and cylinders, no mesh."""
+    from multipreview.robot import collision_summary
+
+    assert panda.source is not None and panda.source.name == "panda_collision.urdf"
+    assert set(collision_summary(panda)) == {"sphere", "cylinder"}
+
+
+def test_fast_falls_back_to_coal_for_meshes():
+    from multipreview.robot import erd_robot_names
+
+    panda = load_robot(str(erd_robot_names()["panda"]))  # the file itself: mesh collisions
     scene = _scene(
         {
             "name": "pillar",

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.errors import MultipreviewError, ShapeError
-from multipreview.robot import Robot, load_robot
+from multipreview.robot import Robot, collision_summary, load_robot
 
 if TYPE_CHECKING:
     from multipreview.simulation import Run
@@ -160,6 +160,7 @@ def robot_info(robot: Robot) -> dict[str, Any]:
         "tips": list(robot.tips),
         "hand": robot.hand,
         "source": str(robot.source) if robot.source else None,
+        "collision": collision_summary(robot),
     }
 
 
@@ -171,6 +172,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
         return 0
     print(f"robot {info['name']}: {info['nq']} joints, hand frame {info['hand']!r}")
     print(f"source: {info['source']}")
+    shapes = ", ".join(f"{n} {k}" for k, n in sorted(info["collision"].items())) or "none"
+    print(f"collision shapes of the moving links: {shapes}")
     print(f"{'joint':<24}{'lower [deg]':>12}{'upper [deg]':>12}{'speed [rad/s]':>15}  link tip")
     for j, tip in zip(robot.joints, robot.tips, strict=True):
         deg = 180.0 / 3.141592653589793

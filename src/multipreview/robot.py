@@ -69,6 +69,22 @@ def data_dir(name: str) -> Path:
     )
 
 
+#: example-robot-data's name suffix of a robot's primitive collision model (``panda_collision``)
+PRIMITIVE_SUFFIX = "_collision"
+
+
+def collision_summary(robot: Robot) -> dict[str, int]:
+    """The moving links' collision shapes counted by kind (``mesh``, ``sphere``, ...)."""
+    kinds: dict[str, int] = {}
+    for obj in robot.collision_model.geometryObjects:
+        if obj.parentJoint == 0:
+            continue
+        name = type(obj.geometry).__name__.lower()
+        kind = "mesh" if name.startswith("bvh") or "convex" in name else name
+        kinds[kind] = kinds.get(kind, 0) + 1
+    return kinds
+
+
 def erd_robots_dir() -> Path:
     """The ``robots`` folder installed by ``example-robot-data`` (files only, no module).
 
@@ -447,7 +463,9 @@ def _resolve(spec: object) -> tuple[Path, str]:
     except ModelLoadError:
         erd = {}
     if text in erd:
-        return erd[text], ""
+        # a robot that ships a primitive collision model (example-robot-data's
+        # panda_collision) is loaded from it: Coal on meshes is ~100x slower
+        return erd.get(f"{text}{PRIMITIVE_SUFFIX}", erd[text]), ""
     raise ModelLoadError(
         f"unknown robot {text!r}; give a .urdf/.xacro path, a built-in robot "
         f"({choices(BUILTIN_ROBOTS)}), or an example-robot-data name ({choices(sorted(erd))})"
