@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from multipreview.kinematics import Configuration
@@ -89,3 +91,30 @@ def test_rotate_re_evaluates_each_ga_every_reevaluate_every_of_its_own_steps():
         ctrl.stages(ControlState(0.01 * n, state.conf))
     assert flags[0] == [True, False] * 3  # steps at periods 0, 2, ..., 10
     assert flags[1] == [True] + [False, True] * 3  # at 0 (no peaks yet), then 1, 3, ..., 11
+
+
+def test_the_path_horizon_keeps_the_previews_within_the_path():
+    scen = load_scenario("planar4")  # a 16 s path, p = 3, T = 3 s
+    fixed = scen.controller("MultiPreview")
+    path = scen.controller("MultiPreview@preview.horizon=path")
+    assert isinstance(fixed, MultiPreview) and isinstance(path, MultiPreview)
+    assert np.allclose(fixed.future_times(10.0), [13.0, 16.0, 19.0])  # the paper's, past the end
+    assert np.allclose(path.future_times(1.0), [4.0, 7.0, 10.0])  # room left: the same
+    assert np.allclose(path.future_times(10.0), [12.0, 14.0, 16.0])  # the rest, in thirds
+    assert np.allclose(path.future_times(16.0), [16.0, 16.0, 16.0])
+
+
+def test_local_adds_the_local_methods_step_to_the_previews_reference():
+    from multipreview.preview.no_preview import gradient_reference
+
+    scen = load_scenario(str(Path(__file__).resolve().parents[1] / "suites" / "generated"
+                             / "pa10" / "pa10-s0-007.toml"))  # fmt: skip
+    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
+    outs = []
+    for name in ("SinglePreview", "SinglePreview@preview.local=1"):
+        ctrl = scen.controller(name)
+        ctrl.prepare(state)
+        outs.append(ctrl.reference(state).q_ref)
+    step = gradient_reference(ctrl.field, ctrl.path, state, ctrl.local) - state.conf.q
+    assert np.abs(step).max() > 1e-3  # the arm starts inside d_s: a real step
+    assert np.allclose(outs[1] - outs[0], step, atol=1e-12)

@@ -47,6 +47,8 @@ BLENDS = ("first", "mean")
 
 #: With no safe sequence: fall back to the local method for the period, or stop the hand.
 NO_SEQUENCE = ("local", "stop")
+#: How the future times are spaced (:meth:`MultiPreview.future_times`).
+HORIZONS = ("fixed", "path")
 
 
 @dataclass(frozen=True)
@@ -71,6 +73,16 @@ class PreviewConfig:
         on_no_sequence: ``"local"``: with no safe sequence, steer this period as the
             local method does (NoPreview's gradient, the safety term and the monitor
             still acting) and record a ``fallback`` event; ``"stop"``: stop the hand.
+        horizon: ``"fixed"``: ``t_i = t + i T`` (the paper); ``"path"``: the interval
+            is ``min(T, (duration - t) / p)``, so that the previews span at most the
+            rest of the path (on a path shorter than ``p T`` every fixed preview past
+            its end looks at the end's target).
+        local: a departure from Eq. 27 (0: off, the paper): add this many times the
+            local method's step ``gain * grad S`` at the present configuration
+            (NoPreview's, ``[controller.no_preview]``) to ``q_ref``, so that the
+            preview chooses where to go and the local gradient climbs where the arm
+            is (alone, the attraction holds an arm that starts inside ``d_s`` at the
+            safety term's barrier).
         rotate: a work budget: each period only one GA steps (GA ``n mod p`` at period
             n), and the others' peaks are those of their last step (found at a target
             at most ``p - 1`` periods old; the transition checks re-solve every
@@ -90,6 +102,8 @@ class PreviewConfig:
     max_step_deg: float = 5.0
     min_step_deg: float = 0.25
     on_no_sequence: str = "local"
+    horizon: str = "fixed"
+    local: float = 0.0
     rotate: bool = False
 
     def __post_init__(self) -> None:
@@ -100,6 +114,8 @@ class PreviewConfig:
         require(self.candidates >= 1, self, "candidates", ">= 1", self.candidates)
         require(self.reevaluate_every >= 1, self, "reevaluate_every", ">= 1", self.reevaluate_every)
         require(self.blend in BLENDS, self, "blend", f"one of {BLENDS}", self.blend)
+        require(self.local >= 0, self, "local", ">= 0", self.local)
+        require(self.horizon in HORIZONS, self, "horizon", f"one of {HORIZONS}", self.horizon)
         ok = self.on_no_sequence in NO_SEQUENCE
         require(ok, self, "on_no_sequence", f"one of {NO_SEQUENCE}", self.on_no_sequence)
         require(
@@ -223,8 +239,11 @@ class MultiPreview(Controller):
         )
 
     def future_times(self, t: float) -> NDArray[np.float64]:
-        """``t_i* = t + i T``, i = 1..p."""
-        return np.asarray(t + self.interval * np.arange(1, self.previews + 1), dtype=float)
+        """``t_i* = t + i T``, i = 1..p (``horizon = "path"``: T capped by the rest / p)."""
+        T = self.interval
+        if self.config.horizon == "path":
+            T = min(T, max(self.path.duration - t, 0.0) / self.previews)
+        return np.asarray(t + T * np.arange(1, self.previews + 1), dtype=float)
 
     def prepare(self, state: ControlState) -> None:
         """Converge each GA at its first future time, from a new population."""
@@ -373,6 +392,9 @@ class MultiPreview(Controller):
         seq = list(choice.indices)
         chosen = np.array([stages[i].candidates[j].q for i, j in enumerate(seq)])
         q_ref = self.blend(state, chosen, self._via.get(seq[0]))
+        if self.config.local > 0:
+            step = gradient_reference(self.field, self.path, state, self.local) - q
+            q_ref += self.config.local * step
         pad = self.previews - len(seq)
         return ControlOutput(
             q_ref,
