@@ -151,7 +151,20 @@ def _pairs(rows: Sequence[dict[str, str]], names: Sequence[str]) -> dict[str, An
     """:data:`PAIRS`, and each controller variant ``BASE@...`` against its base."""
     pairs = [(a, b) for a, b in PAIRS if a in names and b in names]
     pairs += [(n, n.split("@")[0]) for n in names if "@" in n and n.split("@")[0] in names]
-    return {f"{a} vs {b}": paired(rows, a, b) for a, b in pairs}
+    found = {f"{a} vs {b}": paired(rows, a, b) for a, b in pairs}
+    return {k: v for k, v in found.items() if v["pairs"]}
+
+
+def _robot_stats(
+    rows: Sequence[dict[str, str]], robot: str, names: Sequence[str]
+) -> dict[str, Any]:
+    """:func:`controller_stats` of each controller that ran on ``robot``."""
+    mine = [r for r in rows if (r["robot"] or "(not loaded)") == robot]
+    return {
+        c: controller_stats(runs)
+        for c in names
+        if (runs := [r for r in mine if r["controller"] == c])
+    }
 
 
 def build_report(out: Path) -> dict[str, Any]:
@@ -176,12 +189,7 @@ def build_report(out: Path) -> dict[str, Any]:
         "labels": dict(sorted(Counter(by_scene.values()).items())),
         "controllers": {c: controller_stats([r for r in rows if r["controller"] == c])
                         for c in names},
-        "by_robot": {
-            rb: {c: controller_stats([r for r in rows if r["controller"] == c
-                                      and (r["robot"] or "(not loaded)") == rb])
-                 for c in names}
-            for rb in robots
-        },
+        "by_robot": {rb: _robot_stats(rows, rb, names) for rb in robots},
         "paired": _pairs(rows, names),
         "paired_by_robot": {rb: _pairs([r for r in rows if r["robot"] == rb], names)
                             for rb in robots if rb != "(not loaded)"},
