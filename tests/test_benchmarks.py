@@ -48,6 +48,13 @@ def test_step_profile_splits_the_whole_step():
     assert all(v > 0 for v in share.values()), share  # every part ran, none counted twice
 
 
+def test_budget_benchmark_runs():
+    result = _run("bench_budgets.py")
+    assert result["bench"] == "budgets" and result["ratio"]["MultiPreview"] == 1.0
+    rows = result["rows_per_step"]
+    assert rows["MultiPreview@preview.rotate=true"] < rows["MultiPreview"]
+
+
 def test_ga_benchmark_runs():
     result = _run("bench_ga.py")
     assert result["bench"] == "ga" and set(result["generation_s"]) == {"16", "64"}

@@ -1,0 +1,75 @@
+"""The work budgets of multi preview against the unbudgeted controller, in one run.
+
+Each variant (``NAME@table.key=value``) runs in closed loop on pa10-paper after a
+warm-up run; reported: the step's median and p95, its ratio to MultiPreview's
+median, the chart rows per step (the field's work counter over the run, the reset
+included) and the run's mean S (which a budget may change).
+
+Usage: ``python benchmarks/bench_budgets.py [--quick] [--duration 3] [--baseline OLD.json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from _common import compare_with_baseline, emit, print_table
+from multipreview.scenario import load_scenario
+from multipreview.simulation import SimulationConfig, simulate
+
+VARIANTS = (
+    "MultiPreview",
+    "MultiPreview@preview.rotate=true",
+    "MultiPreview@ga.hill_cache=10",
+    "MultiPreview@ga.hill_cache=10@preview.rotate=true",
+    "MultiPreview@ga.child_iterations=5",
+)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="a short run (tests)")
+    parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
+    args = parser.parse_args()
+    duration = 0.1 if args.quick else args.duration
+    scen = load_scenario("pa10-paper")
+    for name in VARIANTS:  # warm-up: compilation, first calls
+        simulate(scen, scen.controller(name), SimulationConfig(duration=0.02))
+    median, p95, rows, mean_S = {}, {}, {}, {}
+    for name in VARIANTS:
+        ctrl = scen.controller(name)
+        before = ctrl.field.evaluations
+        run = simulate(scen, ctrl, SimulationConfig(duration=duration))
+        median[name] = float(np.median(run.step_time))
+        p95[name] = float(np.percentile(run.step_time, 95))
+        rows[name] = (ctrl.field.evaluations - before) / run.t.size
+        mean_S[name] = float(np.mean(run.S))
+    base = median[VARIANTS[0]]
+    print_table(
+        f"Work budgets on {scen.name} ({duration:g} s at 10 ms, 1 thread, after a warm-up)",
+        ["variant", "median ms", "p95 ms", "ratio", "rows/step", "mean S"],
+        [
+            [n, f"{median[n] * 1e3:.2f}", f"{p95[n] * 1e3:.2f}", f"{median[n] / base:.2f}",
+             f"{rows[n]:.0f}", f"{mean_S[n]:.4f}"]
+            for n in VARIANTS
+        ],
+    )  # fmt: skip
+    result = {
+        "bench": "budgets",
+        "scenario": scen.name,
+        "step_median_s": median,
+        "step_p95_s": p95,
+        "ratio": {n: median[n] / base for n in VARIANTS},
+        "rows_per_step": rows,
+        "mean_S": mean_S,
+    }
+    if args.baseline:
+        compare_with_baseline(result, args.baseline)
+    emit(result)
+
+
+if __name__ == "__main__":
+    main()
