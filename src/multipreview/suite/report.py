@@ -148,9 +148,10 @@ def label_reasons(scenario_files: Sequence[str]) -> dict[str, dict[str, str]]:
 
 
 def _pairs(rows: Sequence[dict[str, str]], names: Sequence[str]) -> dict[str, Any]:
-    """:data:`PAIRS`, and each controller variant ``BASE@...`` against its base."""
+    """:data:`PAIRS`, and each controller variant ``BASE@...`` against its base and NoPreview."""
     pairs = [(a, b) for a, b in PAIRS if a in names and b in names]
-    pairs += [(n, n.split("@")[0]) for n in names if "@" in n and n.split("@")[0] in names]
+    for n in (n for n in names if "@" in n):
+        pairs += [(n, b) for b in (n.split("@")[0], "NoPreview") if b in names and b != n]
     found = {f"{a} vs {b}": paired(rows, a, b) for a, b in pairs}
     return {k: v for k, v in found.items() if v["pairs"]}
 
