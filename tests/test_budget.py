@@ -111,7 +111,7 @@ def test_local_adds_the_local_methods_step_to_the_previews_reference():
                              / "pa10" / "pa10-s0-007.toml"))  # fmt: skip
     state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
     outs = []
-    for name in ("SinglePreview", "SinglePreview@preview.local=1"):
+    for name in ("SinglePreview@preview.local=0", "SinglePreview"):  # local = 1 by default
         ctrl = scen.controller(name)
         ctrl.prepare(state)
         outs.append(ctrl.reference(state).q_ref)

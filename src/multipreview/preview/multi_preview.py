@@ -77,12 +77,14 @@ class PreviewConfig:
             is ``min(T, (duration - t) / p)``, so that the previews span at most the
             rest of the path (on a path shorter than ``p T`` every fixed preview past
             its end looks at the end's target).
-        local: a departure from Eq. 27 (0: off, the paper): add this many times the
+        local: a departure from Eq. 27 (0: the paper's law): add this many times the
             local method's step ``gain * grad S`` at the present configuration
             (NoPreview's, ``[controller.no_preview]``) to ``q_ref``, so that the
             preview chooses where to go and the local gradient climbs where the arm
             is (alone, the attraction holds an arm that starts inside ``d_s`` at the
-            safety term's barrier).
+            safety term's barrier). Default 1: on the suite of 2026-12-14 it raised
+            mean S (full) over ``local = 0`` on 85 of 86 scenes, for single and for
+            multi preview (README, "Reproducing the paper").
         rotate: a work budget: each period only one GA steps (GA ``n mod p`` at period
             n), and the others' peaks are those of their last step (found at a target
             at most ``p - 1`` periods old; the transition checks re-solve every
@@ -103,7 +105,7 @@ class PreviewConfig:
     min_step_deg: float = 0.25
     on_no_sequence: str = "local"
     horizon: str = "fixed"
-    local: float = 0.0
+    local: float = 1.0
     rotate: bool = False
 
     def __post_init__(self) -> None:
