@@ -270,6 +270,14 @@ def point_cylinder_sdf(x0: float, x1: float, x2: float, r: float, hl: float) -> 
     return math.sqrt(dr * dr + dz * dz)
 
 
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def _cylinder_sdf_at(a, b, t, r, hl):
+    """:func:`point_cylinder_sdf` at the point ``a + t (b - a)`` of the segment."""
+    return point_cylinder_sdf(
+        a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]), r, hl
+    )
+
+
 @njit(cache=True, error_model="numpy", **NO_NRT)
 def segment_cylinder_sdf(a: np.ndarray, b: np.ndarray, r: float, hl: float) -> float:
     """Minimum over segment [a, b] of the centred z-cylinder's signed distance [m].
@@ -280,24 +288,20 @@ def segment_cylinder_sdf(a: np.ndarray, b: np.ndarray, r: float, hl: float) -> f
     exact segment-cylinder distance; inside, the deepest point's depth (the
     convention of :func:`segment_box_sdf`).
     """
-    d0, d1, d2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     g = 0.5 * (math.sqrt(5.0) - 1.0)
     lo, hi = 0.0, 1.0
     u, v = hi - g, g
-    fu = point_cylinder_sdf(a[0] + u * d0, a[1] + u * d1, a[2] + u * d2, r, hl)
-    fv = point_cylinder_sdf(a[0] + v * d0, a[1] + v * d1, a[2] + v * d2, r, hl)
+    fu, fv = _cylinder_sdf_at(a, b, u, r, hl), _cylinder_sdf_at(a, b, v, r, hl)
     for _ in range(CYLINDER_STEPS):
         if fu <= fv:
             hi, v, fv = v, u, fu
             u = hi - g * (hi - lo)
-            fu = point_cylinder_sdf(a[0] + u * d0, a[1] + u * d1, a[2] + u * d2, r, hl)
+            fu = _cylinder_sdf_at(a, b, u, r, hl)
         else:
             lo, u, fu = u, v, fv
             v = lo + g * (hi - lo)
-            fv = point_cylinder_sdf(a[0] + v * d0, a[1] + v * d1, a[2] + v * d2, r, hl)
-    ends = min(
-        point_cylinder_sdf(a[0], a[1], a[2], r, hl), point_cylinder_sdf(b[0], b[1], b[2], r, hl)
-    )
+            fv = _cylinder_sdf_at(a, b, v, r, hl)
+    ends = min(_cylinder_sdf_at(a, b, 0.0, r, hl), _cylinder_sdf_at(a, b, 1.0, r, hl))
     return min(fu, fv, ends)
 
 
@@ -330,19 +334,8 @@ def link_distances(prob, Rw, pw, ds, dist_out):
         dist_out[i] = np.inf
     for cc in range(cap_joint.shape[0]):
         j = cap_joint[cc] - 1
-        for r in range(3):
-            wa[r] = (
-                pw[j, r]
-                + Rw[j, r, 0] * cap_a[cc, 0]
-                + Rw[j, r, 1] * cap_a[cc, 1]
-                + Rw[j, r, 2] * cap_a[cc, 2]
-            )
-            wb[r] = (
-                pw[j, r]
-                + Rw[j, r, 0] * cap_b[cc, 0]
-                + Rw[j, r, 1] * cap_b[cc, 1]
-                + Rw[j, r, 2] * cap_b[cc, 2]
-            )
+        _place(Rw, pw, j, cap_a, cc, wa)
+        _place(Rw, pw, j, cap_b, cc, wb)
         best = np.inf
         for o in range(obs_kind.shape[0]):
             kind = obs_kind[o]
@@ -360,7 +353,7 @@ def link_distances(prob, Rw, pw, ds, dist_out):
             elif kind == OBS_SPHERE:
                 z0[0] = z0[1] = z0[2] = 0.0
                 dd = segment_segment(ta, tb, z0, z0) - obs_param[o, 0]
-            else:
+            else:  # OBS_CAPSULE, OBS_CYLINDER (the model arrays hold no other kind)
                 z0[0] = z0[1] = 0.0
                 z1[0] = z1[1] = 0.0
                 z0[2] = -obs_param[o, 1]
