@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import statistics
 import sys
@@ -32,6 +33,22 @@ def time_call(
         "p95": float(np.percentile(times, 95)),
         "reps": float(len(times)),
     }
+
+
+def arguments(doc: str | None, quick: str, duration: float | None = None) -> argparse.Namespace:
+    """The benchmarks' flags, parsed: ``--quick``, ``--baseline`` and ``--duration``.
+
+    Args:
+        doc: the script's docstring (its first line is the description).
+        quick: what ``--quick`` does, for its help.
+        duration: the default of ``--duration`` [s]; None: no such flag.
+    """
+    parser = argparse.ArgumentParser(description=(doc or "").splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help=quick)
+    parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
+    if duration is not None:
+        parser.add_argument("--duration", type=float, default=duration, help="simulated time [s]")
+    return parser.parse_args()
 
 
 def print_table(title: str, header: list[str], rows: list[list[str]]) -> None:

@@ -10,12 +10,9 @@ Usage: ``python benchmarks/bench_budgets.py [--quick] [--duration 3] [--baseline
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import numpy as np
 
-from _common import compare_with_baseline, emit, print_table
+from _common import arguments, compare_with_baseline, emit, print_table
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
@@ -29,11 +26,7 @@ VARIANTS = (
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="a short run (tests)")
-    parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
-    parser.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
-    args = parser.parse_args()
+    args = arguments(__doc__, "a short run (tests)", duration=3.0)
     duration = 0.1 if args.quick else args.duration
     scen = load_scenario("pa10-paper")
     for name in VARIANTS:  # warm-up: compilation, first calls

@@ -21,14 +21,13 @@ Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 
 from __future__ import annotations
 
-import argparse
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from _common import compare_with_baseline, emit, print_table
+from _common import arguments, compare_with_baseline, emit, print_table
 from multipreview.peers import missing_peers, peer_controllers
 from multipreview.preview import CONTROLLERS, SplitPreview
 from multipreview.scenario import Scenario, load_scenario
@@ -86,11 +85,7 @@ def _row(scen: Scenario, name: str, r: dict[str, Any]) -> list[str]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="a short run, no Panda (tests)")
-    parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
-    parser.add_argument("--duration", type=float, default=3.0, help="simulated time [s]")
-    args = parser.parse_args()
+    args = arguments(__doc__, "a short run, no Panda (tests)", duration=3.0)
     duration = 0.2 if args.quick else args.duration
     names = [*CONTROLLERS, *peer_controllers()]
     scenes = [load_scenario("pa10-paper")] + ([] if args.quick else [load_scenario(str(PANDA))])

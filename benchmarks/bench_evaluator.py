@@ -21,19 +21,17 @@ Usage: ``python benchmarks/bench_evaluator.py [--quick] [--baseline OLD.json]``
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
 import tempfile
-from pathlib import Path
 
 import coal
 import numba
 import numpy as np
 import pinocchio as pin
 
-from _common import compare_with_baseline, emit, print_table, time_call
+from _common import arguments, compare_with_baseline, emit, print_table, time_call
 from multipreview.evaluator import link_shapes, make_evaluator
 from multipreview.paper import PA10_PAPER
 from multipreview.scene import load_scene
@@ -115,10 +113,7 @@ def first_call(cache_dir: str) -> tuple[float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="short timings (for tests)")
-    parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
-    args = parser.parse_args()
+    args = arguments(__doc__, "short timings (for tests)")
     min_time = 0.05 if args.quick else 0.5
     sizes = SIZES[:2] if args.quick else SIZES
 

@@ -19,14 +19,12 @@ Usage: ``python benchmarks/bench_ga.py [--quick] [--baseline OLD.json]``
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
-from pathlib import Path
 
 import numpy as np
 
-from _common import compare_with_baseline, emit, print_table, time_call
+from _common import arguments, compare_with_baseline, emit, print_table, time_call
 from multipreview.distribution import amsip_map
 from multipreview.evaluator import make_evaluator
 from multipreview.field import ChartField
@@ -121,10 +119,7 @@ def evals_to(ga: GeneticAlgorithm, target, goal: float, start_evals: int = 0) ->
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer sizes and seeds (tests)")
-    parser.add_argument("--baseline", type=Path, help="A/B: a JSON line saved from an earlier run")
-    args = parser.parse_args()
+    args = arguments(__doc__, "fewer sizes and seeds (tests)")
     pops = (16, 64) if args.quick else POPULATIONS
     times = (0.0,) if args.quick else TIMES
     seeds = range(2 if args.quick else 7)
