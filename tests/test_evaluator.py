@@ -60,33 +60,29 @@ def test_fast_agrees_with_reference_planar(planar4):
     _compare(a, b, "planar4")
 
 
+def _cylinder(name: str, radius: float, length: float, xyz: list, rpy=(0.0, 0.0, 0.0)) -> dict:
+    return {"name": name, "type": "cylinder", "radius": radius, "length": length,
+            "xyz": xyz, "rpy": list(rpy)}  # fmt: skip
+
+
+def _agree(robot, scene, seed: int, what: str, n: int = 300):
+    """Fast and reference on n random configurations, compared: (fast evaluator, reference's)."""
+    fast = make_evaluator(robot, "x y z wy wz", scene, "fast")
+    Q = robot.random_configurations(n, np.random.default_rng(seed))
+    a, b = fast.evaluate(Q), make_evaluator(robot, "x y z wy wz", scene, "reference").evaluate(Q)
+    _compare(a, b, what)
+    return fast, b
+
+
 def test_cylinders_in_the_kernel_agree_with_coal():
     """panda_collision's capsules and spheres against cylinders: no Coal pair is left."""
-    robot = load_robot("panda_collision")
     scene = _scene(
-        {
-            "name": "pillar",
-            "type": "cylinder",
-            "radius": 0.08,
-            "length": 0.9,
-            "xyz": [0.45, 0.1, 0.45],
-            "rpy": [0.3, -0.2, 0.5],
-        },
-        {
-            "name": "bar",
-            "type": "cylinder",
-            "radius": 0.04,
-            "length": 0.4,
-            "xyz": [0.1, -0.35, 0.7],
-            "rpy": [1.4, 0.2, 0.0],
-        },
+        _cylinder("pillar", 0.08, 0.9, [0.45, 0.1, 0.45], (0.3, -0.2, 0.5)),
+        _cylinder("bar", 0.04, 0.4, [0.1, -0.35, 0.7], (1.4, 0.2, 0.0)),
     )
-    fast = make_evaluator(robot, "x y z wy wz", scene, "fast")
+    fast, ref = _agree(load_robot("panda_collision"), scene, 24, "panda_collision")
     assert not fast.coal_pairs
-    Q = robot.random_configurations(300, np.random.default_rng(24))
-    a, b = fast.evaluate(Q), make_evaluator(robot, "x y z wy wz", scene, "reference").evaluate(Q)
-    assert (b.distances < 0).any() and (b.distances > 0).any()  # both cases are exercised
-    _compare(a, b, "panda_collision")
+    assert (ref.distances < 0).any() and (ref.distances > 0).any()  # both cases are exercised
 
 
 def test_panda_loads_its_primitive_collision_model(panda):
@@ -102,23 +98,11 @@ def test_fast_falls_back_to_coal_for_meshes():
 
     panda = load_robot(str(erd_robot_names()["panda"]))  # the file itself: mesh collisions
     scene = _scene(
-        {
-            "name": "pillar",
-            "type": "cylinder",
-            "radius": 0.1,
-            "length": 1.0,
-            "xyz": [0.5, 0.2, 0.5],
-        },
+        _cylinder("pillar", 0.1, 1.0, [0.5, 0.2, 0.5]),
         {"name": "ball", "type": "sphere", "radius": 0.1, "xyz": [0.4, -0.3, 0.6]},
     )
-    fast = make_evaluator(panda, "x y z wy wz", scene, "fast")
+    fast, _ = _agree(panda, scene, 22, "panda", n=30)
     assert fast.coal_pairs  # panda links are meshes: every pair goes to Coal
-    Q = panda.random_configurations(30, np.random.default_rng(22))
-    _compare(
-        fast.evaluate(Q),
-        make_evaluator(panda, "x y z wy wz", scene, "reference").evaluate(Q),
-        "panda",
-    )
 
 
 def test_all_cores_equal_one_thread(paper_robot, paper_scene):
