@@ -158,13 +158,11 @@ class PeerController(Controller):
         """Args: path, field, gains: see :class:`Controller`; period: first-step period [s]."""
         super().__init__(path, field, gains)
         self._first_period = period
-        self._last_t: float | None = None
         self.q0 = np.zeros(self.robot.nq)
 
     def prepare(self, state: ControlState) -> None:
-        """Remember q(0) (the posture target) and forget the last step time."""
+        """Remember q(0) (the posture target); :meth:`reset` forgets the last step time."""
         self.q0 = np.array(state.conf.q)
-        self._last_t = None
 
     def reference(self, state: ControlState) -> ControlOutput:
         """No reference configuration: ``q_ref = q``."""
@@ -172,10 +170,8 @@ class PeerController(Controller):
 
     def period(self, t: float) -> float:
         """The period of this step [s]: time since the last step, or the configured one."""
-        last, self._last_t = self._last_t, t
-        if last is None or t <= last:
-            return self._first_period
-        return t - last
+        dt = super().period(t)
+        return self._first_period if dt is None else dt
 
     @abstractmethod
     def solve(self, q: NDArray[np.float64], target: Target, dt: float) -> NDArray[np.float64]:

@@ -183,19 +183,25 @@ class Controller(ABC):
     def reference(self, state: ControlState) -> ControlOutput:
         """Choose ``q_ref`` and report the imaginary manipulators (:meth:`step` adds ``dq``)."""
 
-    def hand_velocity(self, state: ControlState) -> NDArray[np.float64]:
+    def period(self, t: float) -> float | None:
+        """The time since the last step [s] (None at the first step); records ``t``.
+
+        Called once per step, by :meth:`step_state`.
+        """
+        last, self._last_t = self._last_t, t
+        return t - last if last is not None and t > last else None
+
+    def hand_velocity(self, state: ControlState, dt: float | None) -> NDArray[np.float64]:
         """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)``.
 
-        ``dr_d`` is the path's secant over one control period,
-        ``(r_d(t + dt) - r_d(t)) / dt`` with dt the time since the last step (the
-        tangent at the first step): the hand then follows a corner of the path, where
-        the tangent jumps, without the lag ``|jump| / K_p`` the tangent gives.
+        ``dr_d`` is the path's secant over the period ``dt`` [s],
+        ``(r_d(t + dt) - r_d(t)) / dt`` (the tangent when ``dt`` is None): the hand then
+        follows a corner of the path, where the tangent jumps, without the lag
+        ``|jump| / K_p`` the tangent gives.
         """
-        t, last = state.t, self._last_t
-        self._last_t = t
+        t = state.t
         target = self.path.target(t)
-        dt = t - last if last is not None and t > last else 0.0
-        if dt > 0:
+        if dt is not None:
             linear = (self.path.position(t + dt) - target.position) / dt
         else:
             linear = self.path.velocity_at(t)
@@ -214,7 +220,7 @@ class Controller(ABC):
         Jn = self.task.select(state.conf.frame_jacobian(self.robot.hand))
         Jp = pinv(Jn)
         P = np.eye(self.robot.nq) - Jp @ Jn
-        dq_task = Jp @ self.hand_velocity(state)
+        dq_task = Jp @ self.hand_velocity(state, self.period(state.t))
         v = self.gains.K_v * self.E * (out.q_ref - state.conf.q)
         v = self.joint_limits(state, v, P, dq_task)
         out.dq_task, out.dq_null = dq_task, P @ self.safety(state, v, P)
