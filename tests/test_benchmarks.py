@@ -34,6 +34,9 @@ def test_controller_benchmark_runs():
     split = result["split"]
     assert split["delay_periods"] >= 1 and split["control_step_median_s"] > 0
     assert split["previewer_hz"] == 1 / (0.01 * split["delay_periods"])
+    # the delay comes from the synchronous step's p95, so the schedule is no faster
+    # than the previewer runs (its median)
+    assert split["previewer_hz"] <= split["previewer_hz_measured"]
 
 
 def test_step_profile_splits_the_whole_step():

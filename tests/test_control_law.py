@@ -51,3 +51,29 @@ def test_the_joint_limit_barrier_keeps_the_hand_on_the_path():
 def test_joint_limit_gains_are_checked(bad):
     with pytest.raises(Exception, match=next(iter(bad))):
         Gains(**bad)
+
+
+@pytest.mark.parametrize("side", ["lower", "upper"])
+def test_the_joint_limit_barrier_holds_its_condition_at_either_limit(side):
+    """A joint in the band, the hand part driving it into its limit: after the barrier
+    its gap closes no faster than ``K_l (g - limit_margin)``."""
+    from multipreview.kinematics import Configuration, pinv
+    from multipreview.preview import ControlState
+
+    scen = load_scenario("pa10-paper")
+    ctrl = scen.controller("NoPreview")
+    robot, g = scen.robot, ctrl.gains
+    j = int(ctrl.field.redundant_index[0])
+    q = scen.initial_configuration.copy()
+    gap = 0.3 * g.limit_margin
+    q[j] = robot.lower[j] + gap if side == "lower" else robot.upper[j] - gap
+    conf = Configuration(robot, q)
+    Jn = ctrl.task.select(conf.frame_jacobian(robot.hand))
+    P = np.eye(robot.nq) - pinv(Jn) @ Jn
+    sign = 1.0 if side == "lower" else -1.0
+    dq_task = np.zeros(robot.nq)
+    dq_task[j] = -sign * 0.5  # into the limit at 0.5 rad/s
+    v = ctrl.joint_limits(ControlState(0.0, conf), np.zeros(robot.nq), P, dq_task)
+    rate = sign * (dq_task[j] + P[j] @ v)  # dg/dt
+    assert rate >= -g.K_l * (gap - g.limit_margin) - 1e-9
+    assert rate > 0  # inside the band it pushes the joint back out
