@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import statistics
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -62,10 +63,7 @@ def _finite(rows: Sequence[dict[str, str]], key: str) -> list[float]:
 
 
 def _median(values: list[float]) -> float | None:
-    if not values:
-        return None
-    v, n = sorted(values), len(values)
-    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+    return statistics.median(values) if values else None
 
 
 def controller_stats(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
