@@ -47,7 +47,12 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from multipreview.distribution import AMSIPMap, amsip_map
-from multipreview.preview.global_reference import GlobalPlan, branch_maps, plan_global
+from multipreview.preview.global_reference import (
+    GlobalPlan,
+    branch_maps,
+    plan_global,
+    stage_times,
+)
 from multipreview.robot import Robot
 from multipreview.scenario import Scenario, load_scenario
 
@@ -225,7 +230,7 @@ def check(
     ]
     # the arm's own branch is followed in 1 s stages (as the global reference does), so
     # that each map is flooded from a configuration of the one before
-    stages = np.arange(0.0, scen.duration + 1e-9, 1.0)
+    stages = stage_times(scen.duration, 1.0)
     own = branch_maps(field, scen.path, stages, scen.initial_configuration, step)
     pick = [int(np.argmin(np.abs(stages - t))) for t in times]
     own_rows = [basin_row(scen.robot, trap.side, own[k], float(stages[k])) for k in pick]

@@ -94,10 +94,19 @@ def test_peer_tracks_the_hand_within_1mm_without_obstacles(free, name):
 
 
 def test_box_is_hit_without_null_space_motion(boxed):
-    run = simulate(boxed, boxed.controller("NoPreview"))  # K_v = 0: minimum-norm velocities
+    # K_v = 0 and no safety term: minimum-norm velocities
+    run = simulate(boxed, boxed.controller("NoPreview@controller.K_s=0"))
     assert run.distances[0].min() > 0.03
     stops = [e for e in run.events if e["kind"] == "safe_stop"]
     assert stops and "safety monitor" in stops[0]["reason"], run.events
+
+
+def test_the_safety_term_counters_the_hands_own_motion(boxed):
+    """K_v = 0: no attraction at all; the hand's motion drives a link into the box, and
+    the safety term, which counts the hand part's rate of the potential, keeps it out."""
+    run = simulate(boxed, boxed.controller("NoPreview"))
+    assert run.summary()["completed"], run.events
+    assert float(np.min(run.distances)) > 0.0
 
 
 @pytest.mark.parametrize("name", PEER_NAMES)

@@ -2,29 +2,35 @@
 
 Every controller chooses a reference ``q_ref`` for the redundant joints; the base
 class turns it into joint velocities with the Preview Control Equation read with
-weights (formulation Sec. 5), plus a safety term (a documented departure)::
+weights (formulation Sec. 5), the attraction corrected by control barriers (a
+documented departure)::
 
-    dq_d  = J_n^+ dr_nd + (I - J_n^+ J_n) E v                     (Eq. 27-28)
+    dq_d  = dq_task + P E v,   dq_task = J_n^+ dr_nd               (Eq. 27-28)
     dr_nd = dr_d + K_p (r_d - r)                                 (hand servo)
-    v_z   = K_v (z_ref - z) + lambda c,   c = P_zz g             (safety term)
-    lambda = max(0, (-K_s (Phi - Phi_m) - c . K_v (z_ref - z)) / |c|^2)
+    v_z   = s K_v (z_ref - z) + dv     s <= 1: within the speed limits
+    dv    = argmin |dv|  such that, for every joint j and every link i inside d_s,
+            |dq_task_j + P_jz v_z| <= vmax_j                      (speed limits)
+            G_i . (dq_task + P E v) >= -K_s (phi_i - Phi_m)       (potential)
+            s_j (dq_task_j + P_jz v_z) >= -K_l (g_j - m_l)        (joint limits)
 
 ``J_n`` is the task-selected hand Jacobian (world-aligned rows ``U_m``), ``E``
-keeps the redundant joints' rows (Eq. 28), ``z`` the redundant joints, ``P_zz``
-their block of the null-space projector ``P = I - J_n^+ J_n``, and ``g = dPhi/dz``
-the gradient of the potential along the chart (the hand held on its target;
-central differences). Null-space motion changes Phi at ``dPhi/dt = c . v_z``, so
-the term is the least change of the attraction that keeps
-``dPhi/dt >= -K_s (Phi - Phi_m)``: a control-barrier condition that never lets the
-potential fall below ``Phi_m``, the potential at ``margin * d_s``, faster than at
-rate ``K_s``, and pushes the links back out below it. Eq. 27 alone only attracts,
-and lets S slide to 0 between peaks; with the term, the safety monitor is the last
-line of defence, not what ends runs. It acts only inside ``d_s`` (Phi < 0).
+keeps the redundant joints' rows (Eq. 28), ``z`` the redundant joints, ``P`` the
+null-space projector ``I - J_n^+ J_n`` (``P_jz`` row j on the redundant columns),
+``G_i = dphi_i/dq`` link i's potential gradient (central differences of the
+evaluator), ``g_j`` joint j's gap to its nearer limit (sign ``s_j``).
+Each barrier row is a control-barrier condition: a link's potential may fall no
+faster than ``K_s`` times its distance to ``Phi_m`` (the potential at
+``margin * d_s``), and is pushed back above it; a joint may approach its limit no
+faster than ``K_l`` times its distance to the band ``m_l`` inside it. The hand
+part's own rates count (``G_i . dq_task``): the hand's motion alone can drive a link
+into the scene. ``dv`` is a least-distance programme, solved exactly
+(:func:`least_change`); where its rows cannot all hold, the joint limits and then
+the potential ask for less (:func:`prioritized_change`). Eq. 27 alone only attracts,
+and lets S slide to 0 between peaks; with the barriers, the safety monitor is the
+last line of defence, not what ends runs.
 
-Before it, :meth:`Controller.joint_limits` adds the same control-barrier form on
-each joint's gap to its nearer limit (``K_l``, ``limit_margin``), and ``dr_d`` is
-the path's secant over the period (:meth:`Controller.hand_velocity`); the README's
-"The control law" gives the reasons.
+``dr_d`` is the path's secant over the period (:meth:`Controller.hand_velocity`);
+the README's "The control law" gives the reasons for each part.
 """
 
 from __future__ import annotations
@@ -35,9 +41,11 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import nnls
 
 from multipreview.chart import task_residual
 from multipreview.config import check_fields, require
+from multipreview.errors import ShapeError
 from multipreview.field import ChartField
 from multipreview.ga import GAConfig
 from multipreview.kinematics import Configuration, TaskSpace, pinv
@@ -124,6 +132,26 @@ class ControlOutput:
     def dq(self) -> NDArray[np.float64]:
         """``(nq,)`` the commanded joint velocities [rad/s]: hand part + null-space part."""
         return self.dq_task + self.dq_null
+
+
+def null_speed_scale(
+    dq_task: NDArray[np.float64], dq_null: NDArray[np.float64], vmax: NDArray[np.float64]
+) -> float:
+    """The largest ``s`` in [0, 1] with ``|dq_task + s dq_null| <= vmax`` in every joint.
+
+    Args:
+        dq_task: ``(nq,)`` the hand part [rad/s].
+        dq_null: ``(nq,)`` the null-space part [rad/s].
+        vmax: ``(nq,)`` the speed limits [rad/s].
+
+    Returns:
+        s (0 where the hand part alone exceeds a limit along ``dq_null``'s sign).
+    """
+    s = 1.0
+    for j in np.flatnonzero(np.abs(dq_task + dq_null) > vmax):
+        bound = np.sign(dq_null[j]) * vmax[j]
+        s = min(s, (bound - dq_task[j]) / dq_null[j])
+    return max(0.0, s)
 
 
 class Controller(ABC):
@@ -221,10 +249,60 @@ class Controller(ABC):
         Jp = pinv(Jn)
         P = np.eye(self.robot.nq) - Jp @ Jn
         dq_task = Jp @ self.hand_velocity(state, self.period(state.t))
+        if not np.all(np.isfinite(dq_task)):
+            raise ShapeError(
+                f"{self.name} at t = {state.t:.3f} s: the hand part of the joint velocities "
+                f"is not finite ({dq_task} rad/s): the path's velocity or target is not finite"
+            )
         v = self.gains.K_v * self.E * (out.q_ref - state.conf.q)
-        v = self.joint_limits(state, v, P, dq_task)
-        out.dq_task, out.dq_null = dq_task, P @ self.safety(state, v, P)
+        v = v * null_speed_scale(dq_task, P @ v, self.robot.velocity_limit)
+        out.dq_task, out.dq_null = dq_task, P @ self.barriers(state, v, P, dq_task)
         return out
+
+    def barriers(
+        self,
+        state: ControlState,
+        v: NDArray[np.float64],
+        P: NDArray[np.float64],
+        dq_task: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """``v`` changed least so that every barrier holds: joint limits and the potential.
+
+        One small problem for all of them (:func:`prioritized_change` on the rows of
+        :meth:`speed_rows`, :meth:`safety_rows` and :meth:`joint_limit_rows`, in that
+        order): with two joints near their limits, or two links near the scene,
+        correcting one then the other undid the first. The speed limits are rows too:
+        two nearly opposite barrier rows can be met together only by a huge ``v``,
+        which the simulation's speed limiter then scaled into a useless direction.
+        Where the rows cannot all hold, the later ones ask for less (collision before
+        joint limits); the safety monitor has the last word.
+        """
+        red = self.field.redundant_index
+        levels = [
+            self.speed_rows(P, dq_task),
+            self.safety_rows(state, P, dq_task),
+            self.joint_limit_rows(state, P, dq_task),
+        ]
+        if not all(np.isfinite(A).all() and np.isfinite(b).all() for A, b in levels):
+            raise ShapeError(
+                f"{self.name} at t = {state.t:.3f} s: the barrier rows overflow (hand part "
+                f"up to {np.max(np.abs(dq_task)):.3g} rad/s): the path is too fast to follow"
+            )
+        out = v.copy()
+        out[red] = prioritized_change(levels, v[red])
+        return out
+
+    def speed_rows(
+        self, P: NDArray[np.float64], dq_task: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The speed limits as rows ``A v_z >= b``: ``|dq_task + P E v| <= vmax``, ``(2 nq, k)``.
+
+        A joint whose hand part alone exceeds its limit gets ``|dq_task_j|`` as its limit
+        (``v = 0`` always meets these rows; the simulation then scales the whole step).
+        """
+        vmax = np.maximum(self.robot.velocity_limit, np.abs(dq_task))
+        Pz = P[:, self.field.redundant_index]
+        return np.vstack([Pz, -Pz]), np.concatenate([-vmax - dq_task, dq_task - vmax])
 
     def joint_limits(
         self,
@@ -233,80 +311,163 @@ class Controller(ABC):
         P: NDArray[np.float64],
         dq_task: NDArray[np.float64],
     ) -> NDArray[np.float64]:
-        """The joint-limit barrier: ``v`` changed so that no joint runs into its limit.
-
-        For each joint j within ``limit_margin`` of a limit, with gap ``g_j`` to it
-        (``q_j - lower_j`` or ``upper_j - q_j``), the least change of ``v`` along
-        row j of ``P`` (redundant columns) for which
-        ``dg_j/dt >= -K_l (g_j - limit_margin)``: a control-barrier condition on the
-        joint's gap, as the safety term's is on the potential; joints taken nearest
-        first, each on the ``v`` the previous ones left. Without it the hand part
-        drives a joint into its limit, where the simulation clips it and the hand
-        leaves the path.
-
-        Known limits (review of 2026-12-14): it switches on at the band's edge, where
-        its condition is "stop approaching", so a joint arriving fast is stopped within
-        a period (the velocity is not continuous there); with two joints in the band
-        the sequential corrections can leave one violated where a joint solve would
-        not; the safety term after it, and the simulation's speed limiter, may undo
-        part of it (collision avoidance has the last word).
-        """
-        g = self.gains
-        if g.K_l == 0:
-            return v
-        q, red = np.asarray(state.conf.q), self.field.redundant_index
-        lower, upper = self.robot.lower, self.robot.upper
-        gaps = np.minimum(q - lower, upper - q)
-        out = v.copy()
-        for j in np.argsort(gaps, kind="stable"):
-            if gaps[j] >= g.limit_margin:
-                break
-            sign = 1.0 if q[j] - lower[j] <= upper[j] - q[j] else -1.0  # dg/dt = sign * dq_j
-            c = sign * P[j, red]
-            cc = float(c @ c)
-            rate = sign * (dq_task[j] + float(P[j] @ out))
-            need = -g.K_l * (gaps[j] - g.limit_margin)
-            if cc > 1e-12 and rate < need:
-                out[red] += (need - rate) / cc * c
-        return out
-
-    def potential_gradient(self, state: ControlState, phi: float) -> NDArray[np.float64]:
-        """``dPhi/dz`` along the chart at the current target (central differences).
-
-        Args:
-            state: the current state.
-            phi: Phi at the current configuration (used where a solve fails).
-        """
-        q = np.asarray(state.conf.q)
-        red, h = self.field.redundant_index, self.gains.h
-        k = red.size
-        Z = np.concatenate([q[red] + h * np.eye(k), q[red] - h * np.eye(k)])
-        sol = self.field.configurations(Z, self.path.target(state.t), np.repeat(q[None], 2 * k, 0))
-        pot = self.field.evaluator.evaluate(sol.Q).potential
-        pot[~sol.converged] = phi  # no gradient across a failed solve
-        return np.asarray((pot[:k] - pot[k:]) / (2 * h))
-
-    def safety(
-        self, state: ControlState, v: NDArray[np.float64], P: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """The safety term: ``v`` changed least so that the barrier condition holds (module doc)."""
-        if self.gains.K_s == 0:
-            return v
-        phi = float(self.field.evaluator.evaluate(state.conf.q).potential[0])
-        if phi >= 0:
-            return v
-        g = self.potential_gradient(state, phi)
+        """``v`` changed least so that the joint-limit barrier alone holds (:meth:`barriers`)."""
         red = self.field.redundant_index
-        c = P[np.ix_(red, red)] @ g
-        cc = float(c @ c)
-        if cc < 1e-12:
-            return v
-        lam = (-self.gains.K_s * (phi - self.gains.barrier_potential()) - float(c @ v[red])) / cc
-        if lam <= 0:
-            return v
         out = v.copy()
-        out[red] += lam * c
+        z = least_change(*self.joint_limit_rows(state, P, dq_task), v[red])
+        out[red] = v[red] if z is None else z
         return out
+
+    def joint_limit_rows(
+        self, state: ControlState, P: NDArray[np.float64], dq_task: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The joint-limit barrier as rows ``A v_z >= b``: ``(nq, k)``, ``(nq,)`` (none if off).
+
+        For each joint j, with gap ``g_j`` to its nearer limit (``q_j - lower_j`` or
+        ``upper_j - q_j``, sign ``s_j = +1`` or ``-1``), the control-barrier condition
+        ``dg_j/dt = s_j (dq_task_j + P_jz v_z) >= -K_l (g_j - limit_margin)``: a joint
+        may approach its limit no faster than ``K_l`` times its distance to the band
+        ``limit_margin`` inside the limit, and is pushed back out of the band. It binds
+        only near a limit (far from one, the bound exceeds every speed limit), and is
+        continuous there. Without it the hand part drove a joint into its limit, where
+        the simulation clips it and the hand leaves the path.
+        """
+        g, k = self.gains, self.field.redundant_index.size
+        if g.K_l == 0:
+            return np.zeros((0, k)), np.zeros(0)
+        q, lower, upper = np.asarray(state.conf.q), self.robot.lower, self.robot.upper
+        sign = np.where(q - lower <= upper - q, 1.0, -1.0)
+        gaps = np.minimum(q - lower, upper - q)
+        A = sign[:, None] * P[:, self.field.redundant_index]
+        return A, -g.K_l * (gaps - g.limit_margin) - sign * dq_task
+
+    def potential_gradient(self, state: ControlState) -> NDArray[np.float64]:
+        """``(L, nq)`` each link's ``dphi_i/dq`` at the current configuration [1/rad].
+
+        Central differences of the evaluator (step ``h``) in every joint: no chart, so
+        no trouble where the chart is singular (a straight pair of solved links, where
+        the chart's gradient blows up while the arm's own motion does not).
+        """
+        q, h, n = np.asarray(state.conf.q), self.gains.h, self.robot.nq
+        Q = np.concatenate([q + h * np.eye(n), q - h * np.eye(n)])
+        pot = self.field.evaluator.evaluate(Q).potentials
+        return np.asarray((pot[:n] - pot[n:]).T / (2 * h))
+
+    def safety_rows(
+        self, state: ControlState, P: NDArray[np.float64], dq_task: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The safety term's barrier as rows ``A v_z >= b``: one per link inside ``d_s``.
+
+        For each link i with ``phi_i < 0``, with ``G_i = dphi_i/dq``:
+        ``dphi_i/dt = G_i . (dq_task + P E v) >= -K_s (phi_i - Phi_m)``, so the row is
+        ``(P G_i)_z`` (``P`` symmetric; it equals ``P_zz g_i`` with ``g_i`` the gradient
+        along the chart) and the hand part's rate ``G_i . dq_task`` moves the bound.
+        One row per link, not one on their minimum: where two links are near the
+        scene the worst one alternates between periods, and a barrier on the minimum
+        pushed each into the scene in turn (planar4-s0-037). None with ``K_s = 0`` or
+        no link inside.
+
+        Returns:
+            ``(r, k)`` rows and ``(r,)`` bounds.
+        """
+        k = self.field.redundant_index.size
+        if self.gains.K_s == 0:
+            return np.zeros((0, k)), np.zeros(0)
+        phi = self.field.evaluator.evaluate(state.conf.q).potentials[0]
+        inside = np.flatnonzero(phi < 0)
+        if inside.size == 0:
+            return np.zeros((0, k)), np.zeros(0)
+        G = self.potential_gradient(state)[inside]
+        bound = -self.gains.K_s * (phi[inside] - self.gains.barrier_potential())
+        return (G @ P)[:, self.field.redundant_index], bound - G @ dq_task
+
+
+def least_change(
+    A: NDArray[np.float64], b: NDArray[np.float64], z: NDArray[np.float64]
+) -> NDArray[np.float64] | None:
+    """The nearest ``x`` to ``z`` with ``A x >= b`` (least-distance programming), or None.
+
+    Exact, by Lawson and Hanson's reduction to non-negative least squares (Solving
+    Least Squares Problems, ch. 23; ``scipy.optimize.nnls``): with ``h = b - A z``,
+    ``u >= 0`` minimising ``|[A^T; h^T] u - e|`` gives ``x - z = -r[:k] / r[k]`` from the
+    residual ``r``; ``r = 0`` means no ``x`` meets every row (None). Rows with
+    ``|a_i| ~ 0`` are left out.
+
+    Args:
+        A: ``(r, k)`` rows.
+        b: ``(r,)`` bounds.
+        z: ``(k,)`` the point to correct.
+
+    Returns:
+        ``(k,)`` the corrected point (a copy of ``z`` when every row holds there), or
+        None when the rows cannot all hold.
+    """
+    norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+    use = norms > 1e-9
+    A = A[use] / norms[use, None]  # unit rows: the tolerances below are in [rad/s]
+    z = np.asarray(z, dtype=float)
+    h = b[use] / norms[use] - A @ z
+    if not np.all(np.isfinite(h)):
+        raise ShapeError(f"least_change: the rows' bounds overflow (up to {np.max(np.abs(b)):.3g})")
+    if not np.any(h > 1e-12):
+        return z.copy()
+    k, scale = z.size, float(np.max(np.abs(h)))  # x scales with h: solve for h / scale
+    E = np.vstack([A.T, h[None] / scale])
+    e = np.zeros(k + 1)
+    e[k] = 1.0
+    u, _ = nnls(E, e)
+    r = E @ u - e
+    if abs(r[k]) < 1e-9:
+        return None
+    return np.asarray(z - scale * (r[:k] / r[k]))
+
+
+def prioritized_change(
+    levels: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+    z: NDArray[np.float64],
+    bisections: int = 12,
+) -> NDArray[np.float64]:
+    """The nearest ``x`` to ``z`` meeting rows ``A_l x >= b_l`` of every level, or the best effort.
+
+    Where all levels' rows can hold together, :func:`least_change` on all of them.
+    Else level by level, in order: each level's bounds are relaxed towards what the
+    point so far already gives, ``b(tau) = m + tau (b - m)`` with ``m = min(b, A x)``,
+    and the largest ``tau`` in [0, 1] (bisection) that the earlier levels' rows allow
+    is kept. The first level must hold at ``x = 0`` (the speed limits do).
+
+    Args:
+        levels: ``(A_l (r_l, k), b_l (r_l,))`` in priority order.
+        z: ``(k,)`` the point to correct.
+        bisections: halvings of ``tau`` per level that cannot hold in full.
+
+    Returns:
+        ``(k,)`` the corrected point.
+    """
+    A_all = np.vstack([A for A, _ in levels])
+    x = least_change(A_all, np.concatenate([b for _, b in levels]), z)
+    if x is not None:
+        return x
+    rows: list[NDArray[np.float64]] = []
+    bounds: list[NDArray[np.float64]] = []
+    x = np.zeros_like(z, dtype=float)
+    for A, b in levels:
+        m = np.minimum(b, A @ x)
+        lo, best, hi = 0.0, x, 1.0
+        for tau in [1.0] + [0.0] * bisections:
+            trial = 0.5 * (lo + hi) if tau == 0.0 else tau
+            y = least_change(
+                np.vstack([*rows, A]), np.concatenate([*bounds, m + trial * (b - m)]), z
+            )
+            if y is not None:
+                lo, best = trial, y
+                if trial == 1.0:
+                    break
+            else:
+                hi = trial
+        rows.append(A)
+        bounds.append(m + lo * (b - m))
+        x = best
+    return x
 
 
 @dataclass(frozen=True)

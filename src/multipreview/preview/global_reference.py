@@ -137,6 +137,24 @@ def _backtrack(
     return np.array(cells[::-1], dtype=np.intp)
 
 
+def stage_times(duration: float, stage: float) -> NDArray[np.float64]:
+    """``(K,)`` the DP's stage times [s]: every ``stage`` from 0, and the path's end.
+
+    The end is a stage of its own when the duration is not a whole number of stages
+    (a shorter last stage): a plan that stopped at the last whole stage left the rest
+    of the path unplanned, and the controller stopped there.
+    """
+    times = np.arange(0.0, duration + 1e-9, stage)
+    if duration - times[-1] > 1e-9:
+        times = np.append(times, duration)
+    return times
+
+
+def _window(vmax: NDArray[np.float64], interval: float, step: float) -> NDArray[np.intp]:
+    """Cells each redundant joint may move over ``interval`` [s] (one more: grid snapping)."""
+    return np.asarray(np.ceil(vmax * interval / step).astype(np.intp) + 1)
+
+
 def plan_global(
     field: ChartField,
     path: HandPath,
@@ -163,19 +181,19 @@ def plan_global(
     Raises:
         PlanInfeasible: the arm's own cell at t = 0 is not safe.
     """
-    all_times = np.arange(0.0, path.duration + 1e-9, stage)
+    all_times = stage_times(path.duration, stage)
     maps = maps or branch_maps(field, path, all_times, q0, step)
     vmax = field.robot.velocity_limit[field.redundant_index]
-    # the speed limit over one stage, plus one cell for snapping to the grid
-    window = np.ceil(vmax * stage / step).astype(np.intp) + 1
+    window = _window(vmax, stage, step)
     V = _start_values(maps[0], q0[field.redundant_index])
     if not np.isfinite(V).any():
         raise PlanInfeasible("the arm's own cell at t = 0 is not safe (S <= 0): no global plan")
     values, backs = [V], []
-    for m_prev, m in itertools.pairwise(maps):
+    for k, (m_prev, m) in enumerate(itertools.pairwise(maps)):
+        w = _window(vmax, float(all_times[k + 1] - all_times[k]), step)
         V_next = np.empty_like(V)
         back = np.empty((*V.shape, 2), dtype=np.intp)
-        dp_step(V, m.S, m_prev.S > 0, m.S > 0, int(window[0]), int(window[1]), V_next, back)
+        dp_step(V, m.S, m_prev.S > 0, m.S > 0, int(w[0]), int(w[1]), V_next, back)
         if not np.isfinite(V_next).any():
             break
         V = V_next

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from multipreview.chart import task_residual
 from multipreview.errors import MultipreviewError
 from multipreview.kinematics import Configuration
-from multipreview.preview.base import Controller, ControlState
+from multipreview.preview.base import Controller, ControlState, null_speed_scale
 from multipreview.simulation.config import SimulationConfig
 from multipreview.simulation.record import Embedded, Run
 
@@ -69,11 +69,7 @@ def _limit_speed(
     if np.any(np.abs(dq_task) > vmax):
         scale = float(np.min(vmax / np.maximum(np.abs(dq_task + dq_null), 1e-300)))
         return (dq_task + dq_null) * min(1.0, scale), True
-    s = 1.0
-    for j in np.flatnonzero(np.abs(dq_task + dq_null) > vmax):
-        bound = np.sign(dq_null[j]) * vmax[j]
-        s = min(s, (bound - dq_task[j]) / dq_null[j])
-    return dq_task + max(0.0, s) * dq_null, False
+    return dq_task + null_speed_scale(dq_task, dq_null, vmax) * dq_null, False
 
 
 class _Recorder:

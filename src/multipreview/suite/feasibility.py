@@ -1,10 +1,11 @@
 """Feasibility labels from the global reference: ``feasible``, ``infeasible`` or ``unknown``.
 
 A scenario is ``feasible`` when the offline dynamic programme of
-:func:`multipreview.preview.global_reference.plan_global` (stage 1 s, grid 2 deg)
-finds a sequence of safe cells (S > 0), joined by safe moves within the speed limits,
-on the arm's branch to the end of the path (``plan.complete``); ``infeasible`` when it
-raises (the start's cell is not safe, or q(0) is not found) or ends early;
+:func:`multipreview.preview.global_reference.plan_global` (stages every 1 s and at the
+path's end, grid 2 deg) finds a sequence of safe cells (S > 0), joined by safe moves
+within the speed limits, on the arm's branch to the end of the path (``plan.complete``);
+``infeasible`` when it raises (the start's cell is not safe, or q(0) is not found) or
+ends early;
 ``unknown`` when it does not finish within the time-out (it runs
 in a child process, which is then ended). The label is stored beside the scenario
 as ``NAME.label.json`` with its reason.
@@ -169,7 +170,7 @@ def label_suite(
         lab = feasibility(f, timeout_s)
         doc = {"scenario": Path(f).stem, "label": lab.label, "reason": lab.reason,
                "seconds": round(lab.seconds, 2), "timeout_s": timeout_s,
-               "planner": "plan_global, stage 1 s, grid 2 deg"}  # fmt: skip
+               "planner": "plan_global, stage 1 s and the path end, grid 2 deg"}  # fmt: skip
         tmp = label_path(f).with_suffix(".tmp")
         tmp.write_text(json.dumps(doc, indent=2) + "\n")
         tmp.replace(label_path(f))
