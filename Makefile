@@ -19,7 +19,7 @@ $(VENV)/.installed-dev: $(BIN)/python pyproject.toml
 
 # The paper's comparison on the PA10 (Sec. 6): four controllers, figures, summary.
 demo: $(VENV)/.installed
-	$(BIN)/multipreview compare pa10-paper --out out/pa10-paper
+	$(BIN)/multipreview compare pa10-paper --out out/pa10-paper --workers 2
 
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests benchmarks notebooks

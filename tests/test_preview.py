@@ -8,6 +8,7 @@ import pytest
 
 from helpers import blocked_planar_scenario
 from multipreview.cli import main
+from multipreview.errors import MultipreviewError
 from multipreview.kinematics import Configuration
 from multipreview.preview import (
     CONTROLLERS,
@@ -167,3 +168,19 @@ def test_compare_command_on_a_short_scenario(tmp_path, capsys):
               "summary.md", "runs/GlobalReference.npz"):  # fmt: skip
         assert (tmp_path / f).stat().st_size > 0, f
     assert "| MultiPreview |" in capsys.readouterr().out
+
+
+def test_compare_on_two_processes_gives_the_same_runs(tmp_path):
+    from multipreview.compare import compare
+
+    scen = load_scenario("planar4")
+    names = ["NoPreview", "SinglePreview"]
+    cfg = SimulationConfig(duration=0.3)
+    one = compare(scen, tmp_path / "one", names, config=cfg)
+    two = compare(scen, tmp_path / "two", names, config=cfg, workers=2)
+    assert list(two.runs) == names  # the order asked for, whatever finished first
+    for n in names:
+        assert np.array_equal(one.runs[n].q, two.runs[n].q)
+        assert np.array_equal(one.runs[n].S, two.runs[n].S)
+    with pytest.raises(MultipreviewError, match="workers"):
+        compare(scen, tmp_path / "bad", names, config=cfg, workers=0)

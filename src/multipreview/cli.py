@@ -79,6 +79,14 @@ def _seed(text: str) -> int:
     return value
 
 
+def _count(text: str) -> int:
+    """A count: an integer >= 1 (argparse type)."""
+    value = _seed(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return value
+
+
 def _names(text: str) -> list[str]:
     """Comma-separated controller names (argparse type; variants' lists kept); at least one."""
     from multipreview.preview.registry import split_names
@@ -372,7 +380,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     check_start(scen, scen.robot, field.evaluator.evaluate(scen.initial_configuration))
     result = compare(
         scen, args.out, names, args.seed, config, progress=not args.quiet,
-        log=lambda line: print(line, flush=True),
+        log=lambda line: print(line, flush=True), workers=args.workers,
     )  # fmt: skip
     if not args.no_maps:
         comparison_maps(scen, result.runs, out, args.map_step, args.map_every)
@@ -529,6 +537,9 @@ def _add_compare_parser(sub: Any) -> None:
     p.add_argument("--map-every", type=_positive, default=3.0, help="map interval [s] (default 3)")
     p.add_argument("--no-maps", action="store_true", help="skip the AMSIP maps")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument(
+        "--workers", type=_count, default=1, help="runs at once, one process each (default 1)"
+    )
     p.set_defaults(func=_cmd_compare)
 
 

@@ -5,8 +5,10 @@ The library function behind ``multipreview compare`` and the notebooks.
 
 from __future__ import annotations
 
+import dataclasses
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -72,6 +74,7 @@ def compare(
     config: SimulationConfig | None = None,
     progress: bool = False,
     log: Callable[[str], None] | None = None,
+    workers: int = 1,
 ) -> Comparison:
     """Run controllers on a scenario; write their runs, figures and summary to ``out``.
 
@@ -84,20 +87,27 @@ def compare(
         config: period and duration (default the scenario's ``[simulation]``).
         progress: progress bars on a terminal.
         log: called with one line per finished run.
+        workers: runs at once, each in its own process (the runs are the same; their
+            step times are measured under each other's load).
+
+    Raises:
+        MultipreviewError: workers < 1, or an unknown controller.
     """
     from multipreview.viz import figures
 
     names = check_controllers(controllers)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise MultipreviewError(f"workers must be an integer >= 1, got {workers!r}")
     cfg = config or scenario.simulation
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     runs: dict[str, Run] = {}
-    for name in names:
-        run = simulate(scenario, scenario.controller(name, seed), cfg, progress=progress)
+    for name, run in _runs(scenario, names, seed, cfg, progress, workers):
         run.save(out / "runs" / f"{name}.npz")
         runs[name] = run
         if log is not None:
             log(run_line(name, run))
+    runs = {n: runs[n] for n in names}
     previewing: list[str] = [n for n in ("SinglePreview", "MultiPreview") if n in runs]
     figures.potential_figure(runs, out / "potential.png", previewing or list(runs))
     figures.amsip_time_figure(runs, out / "amsip.png")
@@ -115,6 +125,38 @@ def compare(
     table = summary_table(summaries)
     (out / "summary.md").write_text(f"# {scenario.name}\n\n{table}\n")
     return Comparison(runs, doc, table)
+
+
+def _simulate(scenario: Scenario, name: str, seed: int | None, cfg: SimulationConfig) -> Run:
+    """One run (the work of a process of :func:`_runs`)."""
+    return simulate(scenario, scenario.controller(name, seed), cfg)
+
+
+def _runs(
+    scenario: Scenario,
+    names: Sequence[str],
+    seed: int | None,
+    cfg: SimulationConfig,
+    progress: bool,
+    workers: int,
+) -> Iterator[tuple[str, Run]]:
+    """``(name, run)`` as the runs finish: in order, or on a pool of ``workers`` processes."""
+    if workers == 1 or len(names) == 1:
+        for name in names:
+            yield name, simulate(scenario, scenario.controller(name, seed), cfg, progress=progress)
+        return
+    import multiprocessing
+
+    from tqdm import tqdm
+
+    ctx = multiprocessing.get_context("spawn")
+    fresh = dataclasses.replace(scenario)  # its fields only: the loaded parts do not pickle
+    with ProcessPoolExecutor(min(workers, len(names)), mp_context=ctx) as pool:
+        futures = {pool.submit(_simulate, fresh, n, seed, cfg): n for n in names}
+        with tqdm(total=len(names), desc=scenario.name, unit="run", disable=not progress) as bar:
+            for fut in as_completed(futures):
+                bar.update(1)
+                yield futures[fut], fut.result()
 
 
 def comparison_maps(
