@@ -1,6 +1,6 @@
-"""The control law's two guards of the hand: the secant feed-forward, the joint-limit barrier.
+"""The control law's guards: the secant feed-forward, the barriers and their programme.
 
-Both were found on the generated PA10 suite, where NoPreview lost the hand (error > 1 mm)
+The first two were found on the generated PA10 suite, where NoPreview lost the hand (error > 1 mm)
 on 4 of 25 feasible scenes that pink and mink completed; the scenes below are two of them.
 """
 
@@ -73,7 +73,8 @@ def test_the_joint_limit_barrier_holds_its_condition_at_either_limit(side):
     sign = 1.0 if side == "lower" else -1.0
     dq_task = np.zeros(robot.nq)
     dq_task[j] = -sign * 0.5  # into the limit at 0.5 rad/s
-    v = ctrl.joint_limits(ControlState(0.0, conf), np.zeros(robot.nq), P, dq_task)
+    assert _outside_d_s(ctrl, q)  # only the joint-limit rows act
+    v = ctrl.barriers(ControlState(0.0, conf), np.zeros(robot.nq), P, dq_task)
     rate = sign * (dq_task[j] + P[j] @ v)  # dg/dt
     assert rate >= -g.K_l * (gap - g.limit_margin) - 1e-9
     assert rate > 0  # inside the band it pushes the joint back out
@@ -118,7 +119,7 @@ def test_two_joints_near_their_limits_both_keep_their_condition():
     robot, g = scen.robot, ctrl.gains
     rng = np.random.default_rng(0)
     held = 0
-    for _ in range(60):
+    for _ in range(150):
         q = rng.uniform(robot.lower + 0.3, robot.upper - 0.3)
         pair = rng.choice(robot.nq, 2, replace=False)
         side = rng.choice([-1.0, 1.0], 2)  # +1: at the lower limit
@@ -131,37 +132,63 @@ def test_two_joints_near_their_limits_both_keep_their_condition():
         dq_task[pair] = -side * rng.uniform(0.1, 0.5, 2)
         sign = np.where(q - robot.lower <= robot.upper - q, 1.0, -1.0)  # every joint's
         need = -g.K_l * (np.minimum(q - robot.lower, robot.upper - q) - g.limit_margin)
-        A = sign[:, None] * P[:, ctrl.field.redundant_index]
-        z = _slsqp_least_change(A, need - sign * dq_task, np.zeros(A.shape[1]))
-        if np.any(A @ z < need - sign * dq_task - 1e-7):
-            continue  # no null-space motion meets them all (a joint it hardly moves)
-        v = ctrl.joint_limits(ControlState(0.0, conf), np.zeros(robot.nq), P, dq_task)
+        Pz = P[:, ctrl.field.redundant_index]
+        vmax = np.maximum(robot.velocity_limit, np.abs(dq_task))
+        A = np.vstack([sign[:, None] * Pz, Pz, -Pz])  # and the speed limits
+        b = np.concatenate([need - sign * dq_task, -vmax - dq_task, dq_task - vmax])
+        z = _slsqp_least_change(A, b, np.zeros(A.shape[1]))
+        if np.any(A @ z < b - 1e-7) or not _outside_d_s(ctrl, q):
+            continue  # no null-space motion meets them all, or the potential's rows act
+        v = ctrl.barriers(ControlState(0.0, conf), np.zeros(robot.nq), P, dq_task)
         rate = sign * (dq_task + P @ v)
         assert np.all(rate >= need - 1e-7), (pair, rate, need)
         held += 1
     assert held >= 20
 
 
-def test_prioritized_change_keeps_the_first_level_and_meets_what_it_can():
-    """Random levels: the first (holding at 0) always holds; all hold whenever they can;
-    where they cannot, the later rows are no worse than at the first level's own point."""
-    from multipreview.preview.base import least_change, prioritized_change
+def _outside_d_s(ctrl, q) -> bool:
+    """No link inside the safety distance at q: the potential has no barrier rows."""
+    return bool(np.all(ctrl.field.evaluator.evaluate(q).potentials >= 0))
+
+
+def test_soft_change_keeps_the_hard_rows_and_meets_what_it_can():
+    """Random soft levels under a box: the box always holds; every row holds whenever
+    they all can (the exact correction); else a row of weight 1e3 misses under 1 % of
+    what it asks beyond the box's own point, where a conflicting one of weight 1 gives
+    way."""
+    from multipreview.preview.base import GIVE, least_change, soft_change
 
     rng = np.random.default_rng(7)
     for _ in range(200):
         k = int(rng.integers(1, 4))
         box = np.vstack([np.eye(k), -np.eye(k)]), -np.ones(2 * k)  # |x_i| <= 1
-        rows = rng.normal(size=(int(rng.integers(1, 4)), k))
-        later = rows, rng.normal(size=len(rows)) * 3
+        a = rng.normal(size=k)
+        a /= np.linalg.norm(a)
+        hi = (a[None], np.array([rng.uniform(0, 0.8)]), 1e3)  # holdable in the box
+        lo = (-a[None], np.array([rng.uniform(-1, 1)]), 1.0)  # may conflict with it
         z = rng.normal(size=k)
-        x = prioritized_change([box, later], z)
+        x = soft_change(box, [hi, lo], z)
         assert np.all(box[0] @ x >= box[1] - 1e-8)
-        full = least_change(np.vstack([box[0], later[0]]), np.concatenate([box[1], later[1]]), z)
+        rows = np.vstack([box[0], hi[0], lo[0]]), np.concatenate([box[1], hi[1], lo[1]])
+        full = least_change(*rows, z)
         if full is not None:
             assert np.allclose(x, full)
-        else:  # the best effort: each later row no worse than at the first level's point
-            start = least_change(*box, z)
-            assert np.all(later[0] @ x >= np.minimum(later[1], later[0] @ start) - 1e-8)
+        else:  # the heavy row nearly holds; the light one gives way
+            x0 = least_change(*box, z)
+            need = hi[1][0] - min(hi[1][0], float(hi[0][0] @ x0))
+            miss = max(0.0, float(hi[1][0] - hi[0][0] @ x))
+            assert miss <= 1e-2 * (need + GIVE)
+
+
+def test_one_hopeless_row_does_not_switch_off_its_neighbours():
+    """A row the null space can hardly move (1e-6 x1 >= 1) beside an easy one (x0 >= 0.5),
+    in one level: the easy one still holds (a relaxation per level dropped both)."""
+    from multipreview.preview.base import soft_change
+
+    box = np.vstack([np.eye(2), -np.eye(2)]), -np.ones(4)
+    level = (np.array([[1.0, 0.0], [0.0, 1e-6]]), np.array([0.5, 1.0]), 1e3)
+    x = soft_change(box, [level], np.array([-1.0, 0.0]))
+    assert x[0] >= 0.5 - 1e-5 and np.all(np.abs(x) <= 1 + 1e-9)
 
 
 def test_the_null_space_part_never_needs_the_speed_limiter():

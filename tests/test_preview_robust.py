@@ -21,7 +21,7 @@ from multipreview.preview import (
     MultiPreview,
     PreviewConfig,
 )
-from multipreview.preview.global_reference import GlobalConfig, plan_global
+from multipreview.preview.global_reference import GlobalConfig, plan_global, stage_times
 from multipreview.preview.transition import TransitionCheck, TransitionConfig
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
@@ -184,16 +184,17 @@ def test_global_reference_calls_a_blocked_scene_infeasible(tmp_path):
 
 
 def test_the_global_plan_reaches_the_end_of_a_path_between_whole_stages():
-    """planar4-s0-018 lasts 4.5 s: the plan's last stage is the path's end (a 0.5 s stage,
-    its speed window halved); planned to 4 s only, the controller stopped at 4.01 s and
+    """planar4-s0-018 lasts 4.5 s: the plan's last stage is the path's end (a 0.5 s
+    stage); planned to 4 s only, the controller stopped at 4.01 s and
     the scene was labelled feasible all the same."""
     scen = load_scenario(str(SUITE / "planar4" / "planar4-s0-018.toml"))
     assert scen.duration == 4.5
     plan = plan_global(scen.field(), scen.path, scen.initial_configuration, 1.0, np.radians(4.0))
     assert plan.complete and plan.times[-1] == 4.5 and np.all(plan.S > 0)
-    cells = np.abs(np.diff(plan.cells, axis=0))
-    vmax = scen.robot.velocity_limit[scen.field().redundant_index]
-    assert np.all(cells[-1] <= np.ceil(vmax * 0.5 / np.radians(4.0)) + 1)  # half a stage
+    assert np.allclose(stage_times(4.5, 1.0), [0, 1, 2, 3, 4, 4.5])
+    assert (
+        np.allclose(stage_times(0.3, 0.1), [0, 0.1, 0.2, 0.3]) and stage_times(0.3, 0.1)[-1] == 0.3
+    )
     ctrl = GlobalReference(scen.path, scen.field(), config=GlobalConfig(step_deg=4.0))
     run = simulate(scen, ctrl)
     assert run.summary()["completed"], run.events

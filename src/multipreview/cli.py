@@ -81,7 +81,10 @@ def _seed(text: str) -> int:
 
 def _count(text: str) -> int:
     """A count: an integer >= 1 (argparse type)."""
-    value = _seed(text)
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
     return value

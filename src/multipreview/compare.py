@@ -87,8 +87,9 @@ def compare(
         config: period and duration (default the scenario's ``[simulation]``).
         progress: progress bars on a terminal.
         log: called with one line per finished run.
-        workers: runs at once, each in its own process (the runs are the same; their
-            step times are measured under each other's load).
+        workers: runs at once, each in its own (spawned) process: the runs are the
+            same, their step times are measured under each other's load; a script that
+            calls this with workers > 1 needs an ``if __name__ == "__main__":`` guard.
 
     Raises:
         MultipreviewError: workers < 1, or an unknown controller.
@@ -146,17 +147,29 @@ def _runs(
             yield name, simulate(scenario, scenario.controller(name, seed), cfg, progress=progress)
         return
     import multiprocessing
+    import pickle
 
     from tqdm import tqdm
 
-    ctx = multiprocessing.get_context("spawn")
     fresh = dataclasses.replace(scenario)  # its fields only: the loaded parts do not pickle
-    with ProcessPoolExecutor(min(workers, len(names)), mp_context=ctx) as pool:
+    try:
+        pickle.dumps(fresh)
+    except Exception as exc:
+        raise MultipreviewError(
+            f"workers > 1: scenario {scenario.name!r} cannot be sent to another process "
+            f"({type(exc).__name__}: {exc}); a path made from a Python function needs "
+            "workers = 1"
+        ) from exc
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(min(workers, len(names)), mp_context=ctx)
+    try:
         futures = {pool.submit(_simulate, fresh, n, seed, cfg): n for n in names}
         with tqdm(total=len(names), desc=scenario.name, unit="run", disable=not progress) as bar:
             for fut in as_completed(futures):
                 bar.update(1)
                 yield futures[fut], fut.result()
+    finally:  # on an error or an interrupt, drop the runs not started
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def comparison_maps(

@@ -24,8 +24,8 @@ faster than ``K_s`` times its distance to ``Phi_m`` (the potential at
 faster than ``K_l`` times its distance to the band ``m_l`` inside it. The hand
 part's own rates count (``G_i . dq_task``): the hand's motion alone can drive a link
 into the scene. ``dv`` is a least-distance programme, solved exactly
-(:func:`least_change`); where its rows cannot all hold, the joint limits and then
-the potential ask for less (:func:`prioritized_change`). Eq. 27 alone only attracts,
+(:func:`least_change`); where its rows cannot all hold, each gives way by its weight
+(:func:`soft_change`; the speed limits never). Eq. 27 alone only attracts,
 and lets S slide to 0 between peaks; with the barriers, the safety monitor is the
 last line of defence, not what ends runs.
 
@@ -134,6 +134,34 @@ class ControlOutput:
         return self.dq_task + self.dq_null
 
 
+class BarrierRows(NamedTuple):
+    """Control-barrier conditions on the attraction, ``A v_z >= rate - hand``.
+
+    Attributes:
+        A: ``(r, k)`` how ``v_z`` moves each barrier's function [per rad/s].
+        rate: ``(r,)`` the slowest decrease allowed, ``-K (h - h_m)`` [1/s]: negative
+            above the margin ``h_m``, positive (a push back) below it.
+        hand: ``(r,)`` what the hand part ``dq_task`` alone does to each function [1/s].
+    """
+
+    A: NDArray[np.float64]
+    rate: NDArray[np.float64]
+    hand: NDArray[np.float64]
+
+    def full(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(A, b)``: the conditions themselves."""
+        return self.A, self.rate - self.hand
+
+    def hold(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(A, b)``: no push back below the margin, only "no further in" (rate <= 0)."""
+        return self.A, np.minimum(self.rate, 0.0) - self.hand
+
+    @classmethod
+    def none(cls, k: int) -> BarrierRows:
+        """No rows, for ``k`` redundant joints."""
+        return cls(np.zeros((0, k)), np.zeros(0), np.zeros(0))
+
+
 def null_speed_scale(
     dq_task: NDArray[np.float64], dq_null: NDArray[np.float64], vmax: NDArray[np.float64]
 ) -> float:
@@ -149,6 +177,8 @@ def null_speed_scale(
     """
     s = 1.0
     for j in np.flatnonzero(np.abs(dq_task + dq_null) > vmax):
+        if dq_null[j] == 0.0:
+            continue  # the hand part alone exceeds the limit: no s helps (nor hurts)
         bound = np.sign(dq_null[j]) * vmax[j]
         s = min(s, (bound - dq_task[j]) / dq_null[j])
     return max(0.0, s)
@@ -268,28 +298,41 @@ class Controller(ABC):
     ) -> NDArray[np.float64]:
         """``v`` changed least so that every barrier holds: joint limits and the potential.
 
-        One small problem for all of them (:func:`prioritized_change` on the rows of
-        :meth:`speed_rows`, :meth:`safety_rows` and :meth:`joint_limit_rows`, in that
-        order): with two joints near their limits, or two links near the scene,
-        correcting one then the other undid the first. The speed limits are rows too:
+        One small problem for all of them (:func:`soft_change` on the rows of
+        :meth:`speed_rows`, :meth:`safety_rows` and :meth:`joint_limit_rows`): with two
+        joints near their limits, or two links near the scene, correcting one then the
+        other undid the first. The speed limits are rows too:
         two nearly opposite barrier rows can be met together only by a huge ``v``,
         which the simulation's speed limiter then scaled into a useless direction.
-        Where the rows cannot all hold, the later ones ask for less (collision before
-        joint limits); the safety monitor has the last word.
+        The speed limits always hold; where the rest cannot all hold, the rows give way
+        by weight: least the links going no further into ``d_s`` than their barrier
+        allows (below the margin: no further in at all; weight 1e3), then the joints
+        likewise (1e2), most the push back out below the margins (10;
+        :meth:`BarrierRows.hold`, :meth:`BarrierRows.full`). A push of the links back
+        out once outranked the joint limits, and drove the PA10's S3 into its limit
+        (pa10-s0-026). The
+        safety monitor has the last word.
         """
         red = self.field.redundant_index
-        levels = [
-            self.speed_rows(P, dq_task),
-            self.safety_rows(state, P, dq_task),
-            self.joint_limit_rows(state, P, dq_task),
+        pot = self.safety_rows(state, P, dq_task)
+        lim = self.joint_limit_rows(state, P, dq_task)
+        speed = self.speed_rows(P, dq_task)
+        full_A = np.vstack([pot.A, lim.A])
+        soft = [
+            (*pot.hold(), 1e3),
+            (*lim.hold(), 1e2),
+            (full_A, np.concatenate([pot.full()[1], lim.full()[1]]), 10.0),
         ]
-        if not all(np.isfinite(A).all() and np.isfinite(b).all() for A, b in levels):
+        rows = [speed, *((a, b) for a, b, _ in soft)]
+        if not all(np.isfinite(A).all() and np.isfinite(b).all() for A, b in rows):
+            names = ("speed", "potential", "joint limit")
+            bad = [n for n, (A, b) in zip(names, rows, strict=False) if not np.isfinite(b).all()]
             raise ShapeError(
-                f"{self.name} at t = {state.t:.3f} s: the barrier rows overflow (hand part "
-                f"up to {np.max(np.abs(dq_task)):.3g} rad/s): the path is too fast to follow"
+                f"{self.name} at t = {state.t:.3f} s: the {', '.join(bad) or 'barrier'} rows "
+                f"are not finite (hand part up to {np.max(np.abs(dq_task)):.3g} rad/s)"
             )
         out = v.copy()
-        out[red] = prioritized_change(levels, v[red])
+        out[red] = soft_change(speed, soft, v[red])
         return out
 
     def speed_rows(
@@ -304,23 +347,9 @@ class Controller(ABC):
         Pz = P[:, self.field.redundant_index]
         return np.vstack([Pz, -Pz]), np.concatenate([-vmax - dq_task, dq_task - vmax])
 
-    def joint_limits(
-        self,
-        state: ControlState,
-        v: NDArray[np.float64],
-        P: NDArray[np.float64],
-        dq_task: NDArray[np.float64],
-    ) -> NDArray[np.float64]:
-        """``v`` changed least so that the joint-limit barrier alone holds (:meth:`barriers`)."""
-        red = self.field.redundant_index
-        out = v.copy()
-        z = least_change(*self.joint_limit_rows(state, P, dq_task), v[red])
-        out[red] = v[red] if z is None else z
-        return out
-
     def joint_limit_rows(
         self, state: ControlState, P: NDArray[np.float64], dq_task: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    ) -> BarrierRows:
         """The joint-limit barrier as rows ``A v_z >= b``: ``(nq, k)``, ``(nq,)`` (none if off).
 
         For each joint j, with gap ``g_j`` to its nearer limit (``q_j - lower_j`` or
@@ -334,12 +363,12 @@ class Controller(ABC):
         """
         g, k = self.gains, self.field.redundant_index.size
         if g.K_l == 0:
-            return np.zeros((0, k)), np.zeros(0)
+            return BarrierRows.none(k)
         q, lower, upper = np.asarray(state.conf.q), self.robot.lower, self.robot.upper
         sign = np.where(q - lower <= upper - q, 1.0, -1.0)
         gaps = np.minimum(q - lower, upper - q)
         A = sign[:, None] * P[:, self.field.redundant_index]
-        return A, -g.K_l * (gaps - g.limit_margin) - sign * dq_task
+        return BarrierRows(A, -g.K_l * (gaps - g.limit_margin), sign * dq_task)
 
     def potential_gradient(self, state: ControlState) -> NDArray[np.float64]:
         """``(L, nq)`` each link's ``dphi_i/dq`` at the current configuration [1/rad].
@@ -355,7 +384,7 @@ class Controller(ABC):
 
     def safety_rows(
         self, state: ControlState, P: NDArray[np.float64], dq_task: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    ) -> BarrierRows:
         """The safety term's barrier as rows ``A v_z >= b``: one per link inside ``d_s``.
 
         For each link i with ``phi_i < 0``, with ``G_i = dphi_i/dq``:
@@ -372,14 +401,14 @@ class Controller(ABC):
         """
         k = self.field.redundant_index.size
         if self.gains.K_s == 0:
-            return np.zeros((0, k)), np.zeros(0)
+            return BarrierRows.none(k)
         phi = self.field.evaluator.evaluate(state.conf.q).potentials[0]
         inside = np.flatnonzero(phi < 0)
         if inside.size == 0:
-            return np.zeros((0, k)), np.zeros(0)
+            return BarrierRows.none(k)
         G = self.potential_gradient(state)[inside]
-        bound = -self.gains.K_s * (phi[inside] - self.gains.barrier_potential())
-        return (G @ P)[:, self.field.redundant_index], bound - G @ dq_task
+        rate = -self.gains.K_s * (phi[inside] - self.gains.barrier_potential())
+        return BarrierRows((G @ P)[:, self.field.redundant_index], rate, G @ dq_task)
 
 
 def least_change(
@@ -387,10 +416,12 @@ def least_change(
 ) -> NDArray[np.float64] | None:
     """The nearest ``x`` to ``z`` with ``A x >= b`` (least-distance programming), or None.
 
-    Exact, by Lawson and Hanson's reduction to non-negative least squares (Solving
-    Least Squares Problems, ch. 23; ``scipy.optimize.nnls``): with ``h = b - A z``,
-    ``u >= 0`` minimising ``|[A^T; h^T] u - e|`` gives ``x - z = -r[:k] / r[k]`` from the
-    residual ``r``; ``r = 0`` means no ``x`` meets every row (None). Rows with
+    By Lawson and Hanson's reduction to non-negative least squares (Solving Least
+    Squares Problems, ch. 23; ``scipy.optimize.nnls``): with ``h = b - A z``, ``u >= 0``
+    minimising ``|[A^T; h^T] u - e|`` gives ``x - z = -r[:k] / r[k]`` from the residual
+    ``r``; ``r ~ 0`` means no ``x`` meets every row (None). ``r[k] = -|r|^2``, so a
+    solution farther than about ``3e4 max|h|`` from ``z`` is reported as none, and a
+    result that misses a row by more than ``1e-7 (1 + |b_i|)`` (unit rows) too. Rows with
     ``|a_i| ~ 0`` are left out.
 
     Args:
@@ -415,59 +446,66 @@ def least_change(
     E = np.vstack([A.T, h[None] / scale])
     e = np.zeros(k + 1)
     e[k] = 1.0
-    u, _ = nnls(E, e)
+    try:
+        u, _ = nnls(E, e)
+    except RuntimeError:  # nnls's iteration cap: treated as no solution
+        return None
     r = E @ u - e
     if abs(r[k]) < 1e-9:
         return None
-    return np.asarray(z - scale * (r[:k] / r[k]))
+    x = np.asarray(z - scale * (r[:k] / r[k]))
+    if np.any(A @ x < b[use] / norms[use] - 1e-7 * (1.0 + np.abs(b[use] / norms[use]))):
+        return None  # ill-conditioned: the residual test passed, the rows do not hold
+    return x
 
 
-def prioritized_change(
-    levels: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+def soft_change(
+    hard: tuple[NDArray[np.float64], NDArray[np.float64]],
+    soft: list[tuple[NDArray[np.float64], NDArray[np.float64], float]],
     z: NDArray[np.float64],
-    bisections: int = 12,
 ) -> NDArray[np.float64]:
-    """The nearest ``x`` to ``z`` meeting rows ``A_l x >= b_l`` of every level, or the best effort.
+    """The nearest ``x`` to ``z`` meeting the hard rows, and the soft rows where it can.
 
-    Where all levels' rows can hold together, :func:`least_change` on all of them.
-    Else level by level, in order: each level's bounds are relaxed towards what the
-    point so far already gives, ``b(tau) = m + tau (b - m)`` with ``m = min(b, A x)``,
-    and the largest ``tau`` in [0, 1] (bisection) that the earlier levels' rows allow
-    is kept. The first level must hold at ``x = 0`` (the speed limits do).
+    Where every row can hold, :func:`least_change` on all of them (exact). Else let
+    ``x_0`` be ``z`` corrected for the hard rows alone. Each soft (unit) row may miss a
+    fraction ``f_i`` of what it asks beyond ``x_0``, ``g_i = max(b_i - a_i . x_0, 0) + GIVE``:
+    ``a_i . x + f_i g_i >= b_i``, and ``|x - z|^2 + sum_i (w_i f_i)^2`` is minimised under
+    the hard rows: again a least-distance programme, in ``(x, w f)``, always feasible
+    when the hard rows are. A row the null space can hardly move misses its own
+    fraction, not its neighbours'; rows of one weight share what is missed in
+    proportion to what they ask; a heavier row gives way less.
 
     Args:
-        levels: ``(A_l (r_l, k), b_l (r_l,))`` in priority order.
+        hard: ``(H (h, k), c (h,))``, rows that hold at ``x = 0`` (the speed limits).
+        soft: ``(A_l (r_l, k), b_l (r_l,), w_l)`` levels of rows with their weight.
         z: ``(k,)`` the point to correct.
-        bisections: halvings of ``tau`` per level that cannot hold in full.
 
     Returns:
-        ``(k,)`` the corrected point.
+        ``(k,)`` the corrected point (``x_0`` if the programme fails numerically).
     """
-    A_all = np.vstack([A for A, _ in levels])
-    x = least_change(A_all, np.concatenate([b for _, b in levels]), z)
+    H, c = hard
+    A = np.vstack([H, *(a for a, _, _ in soft)])
+    x = least_change(A, np.concatenate([c, *(b for _, b, _ in soft)]), z)
     if x is not None:
         return x
-    rows: list[NDArray[np.float64]] = []
-    bounds: list[NDArray[np.float64]] = []
-    x = np.zeros_like(z, dtype=float)
-    for A, b in levels:
-        m = np.minimum(b, A @ x)
-        lo, best, hi = 0.0, x, 1.0
-        for tau in [1.0] + [0.0] * bisections:
-            trial = 0.5 * (lo + hi) if tau == 0.0 else tau
-            y = least_change(
-                np.vstack([*rows, A]), np.concatenate([*bounds, m + trial * (b - m)]), z
-            )
-            if y is not None:
-                lo, best = trial, y
-                if trial == 1.0:
-                    break
-            else:
-                hi = trial
-        rows.append(A)
-        bounds.append(m + lo * (b - m))
-        x = best
-    return x
+    k = z.size
+    x0 = least_change(H, c, z)
+    x0 = np.zeros(k) if x0 is None else x0
+    S = np.vstack([a for a, _, _ in soft])
+    b = np.concatenate([b for _, b, _ in soft])
+    w = np.concatenate([np.full(len(b_l), w_l) for _, b_l, w_l in soft])
+    norms = np.maximum(np.sqrt(np.einsum("ij,ij->i", S, S)), 1e-300)
+    S, b = S / norms[:, None], b / norms  # unit rows: misses in [rad/s] along them
+    gap = np.maximum(b - S @ x0, 0.0) + GIVE  # what each row asks for beyond x_0
+    r = b.size
+    M = np.block([[H, np.zeros((len(c), r))], [S, np.diag(gap / w)]])
+    u = least_change(M, np.concatenate([c, b]), np.concatenate([z, np.zeros(r)]))
+    return x0 if u is None else u[:k]
+
+
+#: The least a soft row may give way by, per unit of its missed fraction [rad/s]: a row
+#: that holds at ``x_0`` can still give way to a heavier one, at a high price.
+GIVE = 0.1
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 The "global method" the paper puts above multi preview (Sec. 1, 4): with the
 whole path known in advance, choose the redundant-joint values at stage times
-``t_k = k * stage`` to maximise the sum of S, under the same reachability (each
+``t_k = k * stage`` (and the path's end) to maximise the sum of S, under the same reachability (each
 redundant joint moves at most its speed limit times the stage interval), on a
 grid of the redundant joints. It bounds what an on-line controller can reach on
 the same grid.
@@ -68,7 +68,8 @@ class GlobalPlan(NamedTuple):
         S: ``(K,)`` their S.
         value: the sum of S (the DP optimum).
         maps: the stage maps.
-        window: ``(2,)`` reachable cells per stage along each redundant joint.
+        window: ``(2,)`` reachable cells per whole stage along each redundant joint (a
+            shorter last stage has a smaller one).
         complete: the plan reaches the end of the path (else the scene is infeasible
             for this branch from this start, on this grid).
     """
@@ -142,10 +143,14 @@ def stage_times(duration: float, stage: float) -> NDArray[np.float64]:
 
     The end is a stage of its own when the duration is not a whole number of stages
     (a shorter last stage): a plan that stopped at the last whole stage left the rest
-    of the path unplanned, and the controller stopped there.
+    of the path unplanned, and the controller stopped there. A whole stage within
+    ``1e-6 stage`` of the end is snapped to it.
     """
-    times = np.arange(0.0, duration + 1e-9, stage)
-    if duration - times[-1] > 1e-9:
+    n = int(np.floor(duration / stage + 1e-6))
+    times = stage * np.arange(n + 1, dtype=float)
+    if duration - times[-1] <= 1e-6 * stage:
+        times[-1] = duration
+    else:
         times = np.append(times, duration)
     return times
 
