@@ -230,3 +230,13 @@ def _run_generated(robot: str, name: str, controller: str = "NoPreview"):
     path = SUITE.parent / robot / f"{name}.toml"
     scen = load_scenario(str(path))
     return simulate(scen, scen.controller(controller))
+
+
+def test_a_links_push_back_does_not_drive_a_joint_into_its_limit():
+    """pa10-s0-026: links deep inside d_s are pushed back out while S3 nears its limit,
+    and the two conflict. Ranked above the joint's own barrier, the push drove S3 into
+    its limit at 7.96 s and the hand left the path (19 mm); weighted below it, the run
+    completes."""
+    run = _run("pa10-s0-026")
+    assert "joint_limit" not in [e["kind"] for e in run.events], run.events
+    assert run.summary()["completed"]
