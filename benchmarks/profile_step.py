@@ -5,8 +5,8 @@ after a warm-up run, with ``cProfile`` on inside each ``step`` only (not the res
 and splits the steps' time into: the hill-valley tests of the peaks, the rest of the
 peaks, the GAs' step without its peaks (re-evaluation of the living population and
 the generations), the own-basin climbs, the transition checks (sequence selection,
-waypoints and the blend's check) and the rest. cProfile's overhead inflates the
-Python-heavy parts.
+waypoints and the blend's check), the control law's barrier programme and the rest.
+cProfile's overhead inflates the Python-heavy parts.
 
 Usage: ``python benchmarks/profile_step.py [--scenario pa10-paper] [--duration 3]``
 """
@@ -29,6 +29,7 @@ PARTS = {
     "GA step": ("ga/base.py", "step"),
     "own-basin climbs": ("preview/multi_preview.py", "_own_basin"),
     "transition checks": ("preview/transition.py", "check"),
+    "control law barriers": ("preview/base.py", "barriers"),
     "step (all)": ("preview/base.py", "step_state"),
 }
 
@@ -70,6 +71,7 @@ def main() -> None:
         "GA re-evaluation + generations": t["GA step"] - t["peaks (all)"],
         "own-basin climbs": t["own-basin climbs"],
         "transition checks": t["transition checks"],
+        "control law barriers": t["control law barriers"],
     }
     split["the rest"] = total - sum(split.values())
     steps = run.t.size
