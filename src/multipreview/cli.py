@@ -68,26 +68,25 @@ def _period(text: str) -> float:
     return value
 
 
-def _seed(text: str) -> int:
-    """A seed: an integer >= 0 (argparse type)."""
+def _integer(text: str, least: int) -> int:
+    """An integer >= ``least`` (the argparse types below)."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected an integer >= {least}, got {text!r}") from None
+    if value < least:
+        raise argparse.ArgumentTypeError(f"must be >= {least}, got {text!r}")
     return value
+
+
+def _seed(text: str) -> int:
+    """A seed: an integer >= 0 (argparse type)."""
+    return _integer(text, 0)
 
 
 def _count(text: str) -> int:
     """A count: an integer >= 1 (argparse type)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
-    return value
+    return _integer(text, 1)
 
 
 def _names(text: str) -> list[str]:

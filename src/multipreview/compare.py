@@ -128,9 +128,11 @@ def compare(
     return Comparison(runs, doc, table)
 
 
-def _simulate(scenario: Scenario, name: str, seed: int | None, cfg: SimulationConfig) -> Run:
-    """One run (the work of a process of :func:`_runs`)."""
-    return simulate(scenario, scenario.controller(name, seed), cfg)
+def _simulate(
+    scenario: Scenario, name: str, seed: int | None, cfg: SimulationConfig, progress: bool = False
+) -> Run:
+    """One run (in this process, or the work of a process of :func:`_runs`)."""
+    return simulate(scenario, scenario.controller(name, seed), cfg, progress=progress)
 
 
 def _runs(
@@ -144,7 +146,7 @@ def _runs(
     """``(name, run)`` as the runs finish: in order, or on a pool of ``workers`` processes."""
     if workers == 1 or len(names) == 1:
         for name in names:
-            yield name, simulate(scenario, scenario.controller(name, seed), cfg, progress=progress)
+            yield name, _simulate(scenario, name, seed, cfg, progress)
         return
     import multiprocessing
     import pickle

@@ -301,36 +301,37 @@ class Controller(ABC):
         One small problem for all of them (:func:`soft_change` on the rows of
         :meth:`speed_rows`, :meth:`safety_rows` and :meth:`joint_limit_rows`): with two
         joints near their limits, or two links near the scene, correcting one then the
-        other undid the first. The speed limits are rows too:
-        two nearly opposite barrier rows can be met together only by a huge ``v``,
-        which the simulation's speed limiter then scaled into a useless direction.
+        other undid the first. The speed limits are rows too: two nearly opposite
+        barrier rows can be met together only by a huge ``v``, which the simulation's
+        speed limiter then scaled into a useless direction.
         The speed limits always hold; where the rest cannot all hold, the rows give way
         by weight: least the links going no further into ``d_s`` than their barrier
         allows (below the margin: no further in at all; weight 1e3), then the joints
         likewise (1e2), most the push back out below the margins (10;
-        :meth:`BarrierRows.hold`, :meth:`BarrierRows.full`). A push of the links back
-        out once outranked the joint limits, and drove the PA10's S3 into its limit
-        (pa10-s0-026). The
-        safety monitor has the last word.
+        :meth:`BarrierRows.hold`, :meth:`BarrierRows.full`). Ranked strictly before the
+        joints, a push of the links back out drove the PA10's S3 into its limit
+        (pa10-s0-026). The safety monitor has the last word.
         """
         red = self.field.redundant_index
         pot = self.safety_rows(state, P, dq_task)
         lim = self.joint_limit_rows(state, P, dq_task)
         speed = self.speed_rows(P, dq_task)
-        full_A = np.vstack([pot.A, lim.A])
+        sources = {"speed": speed, "potential": pot.full(), "joint limit": lim.full()}
+        bad = [
+            n
+            for n, (A, b) in sources.items()
+            if not (np.isfinite(A).all() and np.isfinite(b).all())
+        ]
+        if bad:
+            raise ShapeError(
+                f"{self.name} at t = {state.t:.3f} s: the {', '.join(bad)} rows are not "
+                f"finite (hand part up to {np.max(np.abs(dq_task)):.3g} rad/s)"
+            )
         soft = [
             (*pot.hold(), 1e3),
             (*lim.hold(), 1e2),
-            (full_A, np.concatenate([pot.full()[1], lim.full()[1]]), 10.0),
+            (np.vstack([pot.A, lim.A]), np.concatenate([pot.full()[1], lim.full()[1]]), 10.0),
         ]
-        rows = [speed, *((a, b) for a, b, _ in soft)]
-        if not all(np.isfinite(A).all() and np.isfinite(b).all() for A, b in rows):
-            names = ("speed", "potential", "joint limit")
-            bad = [n for n, (A, b) in zip(names, rows, strict=False) if not np.isfinite(b).all()]
-            raise ShapeError(
-                f"{self.name} at t = {state.t:.3f} s: the {', '.join(bad) or 'barrier'} rows "
-                f"are not finite (hand part up to {np.max(np.abs(dq_task)):.3g} rad/s)"
-            )
         out = v.copy()
         out[red] = soft_change(speed, soft, v[red])
         return out

@@ -2,10 +2,12 @@
 
 The "global method" the paper puts above multi preview (Sec. 1, 4): with the
 whole path known in advance, choose the redundant-joint values at stage times
-``t_k = k * stage`` (and the path's end) to maximise the sum of S, under the same reachability (each
-redundant joint moves at most its speed limit times the stage interval), on a
-grid of the redundant joints. It bounds what an on-line controller can reach on
-the same grid.
+``t_k = k * stage`` (and the path's end) to maximise the sum of S, under the same
+reachability (each redundant joint moves at most its speed limit times the stage
+interval), on a grid of the redundant joints. It is the optimum of the sum of S at
+the stage cells only: the arm then tracks the plan's interpolation, with no local
+climb, and on the suite of 2026-12-14 its mean S (full) was below multi preview's on
+79 of 86 scenes. A reference for feasibility, not an upper bound on S.
 
 The stage maps are maps of the arm's own inverse-kinematics branch: each is
 flooded from a configuration of the previous one, so that the plan is one that
