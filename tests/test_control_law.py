@@ -240,3 +240,83 @@ def test_a_links_push_back_does_not_drive_a_joint_into_its_limit():
     run = _run("pa10-s0-026")
     assert "joint_limit" not in [e["kind"] for e in run.events], run.events
     assert run.summary()["completed"]
+
+
+def _law_with_rows(pot, lim):
+    """pa10-paper's NoPreview with the barrier rows given (the programme under test)."""
+    from multipreview.preview import NoPreview
+
+    class Rows(NoPreview):
+        def safety_rows(self, state, P, dq_task):
+            return pot
+
+        def joint_limit_rows(self, state, P, dq_task):
+            return lim
+
+    scen = load_scenario("pa10-paper")
+    base = scen.controller("NoPreview")
+    return Rows(base.path, base.field, base.gains), scen
+
+
+def _null_velocity(pot, lim):
+    """``v_z`` after :meth:`barriers` from v = 0, hand part 0, at pa10-paper's q(0)."""
+    from multipreview.kinematics import Configuration, pinv
+    from multipreview.preview import ControlState
+
+    ctrl, scen = _law_with_rows(pot, lim)
+    conf = Configuration(scen.robot, scen.initial_configuration)
+    Jn = ctrl.task.select(conf.frame_jacobian(scen.robot.hand))
+    P = np.eye(scen.robot.nq) - pinv(Jn) @ Jn
+    zero = np.zeros(scen.robot.nq)
+    return ctrl.barriers(ControlState(0.0, conf), zero, P, zero)[ctrl.field.redundant_index]
+
+
+def test_a_joint_at_its_band_outranks_a_links_push_back_out():
+    """A link below its margin asks to be pushed out along +z1 (rate 0.5); a joint at its
+    band's edge forbids +z1. The push gives way: the joint's "no further in" holds (to
+    1e-2). With the push ranked like a "no further in" of a link (hold = full), z1 went
+    to about 0.37."""
+    from multipreview.preview.base import BarrierRows
+
+    e1 = np.array([[1.0, 0.0]])
+    pot = BarrierRows(e1, np.array([0.5]), np.zeros(1))
+    lim = BarrierRows(-e1, np.array([0.0]), np.zeros(1))
+    assert _null_velocity(pot, lim)[0] < 1e-2
+
+
+def test_a_link_going_further_in_outranks_a_joints_limit():
+    """The hand's motion drives a link in (its rate -0.3, the barrier at 0), and only +z1
+    stops it, which a joint at its band's edge forbids: the link wins, z1 near 0.3."""
+    from multipreview.preview.base import BarrierRows
+
+    e1 = np.array([[1.0, 0.0]])
+    pot = BarrierRows(e1, np.array([0.0]), np.array([-0.3]))
+    lim = BarrierRows(-e1, np.array([0.0]), np.zeros(1))
+    assert _null_velocity(pot, lim)[0] > 0.25
+
+
+def test_an_attraction_beyond_the_speed_limits_keeps_its_direction():
+    """No barrier rows but the speed limits (K_s = K_l = 0), a reference 3 rad away: the
+    null-space velocity is the attraction scaled onto the limits, not a projection that
+    turns it."""
+    from multipreview.kinematics import Configuration, pinv
+    from multipreview.preview import ControlOutput, ControlState, Gains, NoPreview
+
+    scen = load_scenario("pa10-paper")
+    base = scen.controller("NoPreview")
+    offset = np.zeros(scen.robot.nq)
+    offset[base.field.redundant_index] = [3.0, -2.0]
+
+    class Far(NoPreview):
+        def reference(self, state):
+            return ControlOutput(np.asarray(state.conf.q) + offset)
+
+    ctrl = Far(base.path, base.field, Gains(K_s=0.0, K_l=0.0))
+    conf = Configuration(scen.robot, scen.initial_configuration)
+    out = ctrl.step_state(ControlState(0.0, conf))
+    Jn = ctrl.task.select(conf.frame_jacobian(scen.robot.hand))
+    attraction = (np.eye(scen.robot.nq) - pinv(Jn) @ Jn) @ offset
+    cos = out.dq_null @ attraction / (np.linalg.norm(out.dq_null) * np.linalg.norm(attraction))
+    assert cos > 1 - 1e-9
+    vmax = scen.robot.velocity_limit
+    assert np.all(np.abs(out.dq) <= vmax + 1e-9) and np.any(np.abs(out.dq) > vmax - 1e-6)

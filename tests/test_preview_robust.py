@@ -247,3 +247,39 @@ def test_with_no_safe_sequence_the_controller_falls_back_or_stops(tmp_path):
     assert falls and falls[0]["t"] == pytest.approx(stop["t"])
     assert runs["local"].t[-1] > runs["stop"].t[-1]  # the local method carries on
     assert np.all(runs["local"].S[:-1] > 0)
+
+
+def test_the_plans_last_short_stage_has_its_own_speed_window():
+    """Synthetic maps on planar4-s0-018's path (4.5 s): up to 4 s only the arm's own cell
+    is safe; at 4 s and 4.5 s a row of cells is, and at 4.5 s the best one lies beyond
+    what the joint can reach in 0.5 s but within a whole stage's reach. The plan must
+    not take it (with the whole stage's window it did)."""
+    from multipreview.distribution import AMSIPMap
+
+    scen = load_scenario(str(SUITE / "planar4" / "planar4-s0-018.toml"))
+    field, q0, step = scen.field(), scen.initial_configuration, np.radians(4.0)
+    red = field.redundant_index
+    vmax = field.robot.velocity_limit[red]
+    full, half = (int(np.ceil(vmax[0] * dt / step)) + 1 for dt in (1.0, 0.5))
+    far = half + 1
+    assert far <= full  # reachable in a whole stage, not in half of one
+    n = 2 * full + 3
+    a0 = b0 = n // 2
+    grid = [q0[red[i]] + step * (np.arange(n) - n // 2) for i in range(2)]
+
+    def stage_map(S):
+        return AMSIPMap(grid[0], grid[1], S, np.zeros(S.shape, np.int8),
+                        np.zeros((*S.shape, scen.robot.nq)), None, ("J1", "J2"))  # fmt: skip
+
+    own = np.full((n, n), -1.0)
+    own[a0, b0] = 1.0
+    row = own.copy()
+    row[a0 : a0 + far + 1, b0] = 0.01
+    row[a0, b0] = 1.0
+    end = row.copy()
+    end[a0 + far, b0] = 10.0
+    maps = [stage_map(own)] * 4 + [stage_map(row), stage_map(end)]
+    plan = plan_global(field, scen.path, q0, 1.0, step, maps=maps)
+    assert plan.complete and np.allclose(plan.times, [0, 1, 2, 3, 4, 4.5])
+    assert tuple(plan.cells[-2]) == (a0, b0)
+    assert abs(int(plan.cells[-1][0]) - a0) <= half and plan.S[-1] < 10.0
