@@ -194,7 +194,7 @@ def test_one_hopeless_row_does_not_switch_off_its_neighbours():
 def test_the_null_space_part_never_needs_the_speed_limiter():
     """Random PA10 states near the pa10-paper workpiece and near joint limits, random
     attractions: hand part + corrected null-space part stay within the speed limits
-    (two nearly opposite barrier rows once asked for 5e5 rad/s, pa10-s0-044)."""
+    (two nearly opposite barrier rows once asked for a huge v, pa10-s0-044)."""
     from multipreview.kinematics import Configuration, pinv
     from multipreview.preview import ControlState
 
@@ -274,8 +274,8 @@ def _null_velocity(pot, lim):
 def test_a_joint_at_its_band_outranks_a_links_push_back_out():
     """A link below its margin asks to be pushed out along +z1 (rate 0.5); a joint at its
     band's edge forbids +z1. The push gives way: the joint's "no further in" holds (to
-    1e-2). With the push ranked like a "no further in" of a link (hold = full), z1 went
-    to about 0.37."""
+    1e-2). With the push ranked like a link's "no further in" (hold = full), the joint
+    gives way instead and this fails."""
     from multipreview.preview.base import BarrierRows
 
     e1 = np.array([[1.0, 0.0]])

@@ -103,10 +103,14 @@ def test_box_is_hit_without_null_space_motion(boxed):
 
 def test_the_safety_term_counters_the_hands_own_motion(boxed):
     """K_v = 0: no attraction at all; the hand's motion drives a link into the box, and
-    the safety term, which counts the hand part's rate of the potential, keeps it out."""
-    run = simulate(boxed, boxed.controller("NoPreview"))
+    the potential's barrier, which counts the hand part's rate, holds the link at its
+    margin: the potential never falls below Phi_m (-490; without the hand's rate in the
+    rows it fell to -617)."""
+    ctrl = boxed.controller("NoPreview")
+    run = simulate(boxed, ctrl)
     assert run.summary()["completed"], run.events
     assert float(np.min(run.distances)) > 0.0
+    assert float(np.min(run.potential)) >= ctrl.gains.barrier_potential() - 1.0
 
 
 @pytest.mark.parametrize("name", PEER_NAMES)
