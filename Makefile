@@ -22,8 +22,8 @@ demo: $(VENV)/.installed
 	$(BIN)/multipreview compare pa10-paper --out out/pa10-paper --workers 2
 
 lint: $(VENV)/.installed-dev
-	$(BIN)/ruff check src tests benchmarks notebooks
-	$(BIN)/ruff format --check src tests benchmarks notebooks
+	$(BIN)/ruff check src tests benchmarks notebooks docs/readme_tables.py
+	$(BIN)/ruff format --check src tests benchmarks notebooks docs/readme_tables.py
 
 typecheck: $(VENV)/.installed-dev
 	$(BIN)/mypy
