@@ -15,6 +15,9 @@ Split: :class:`~multipreview.preview.SplitPreview` on pa10-paper with ``delay``
 set from this run's MultiPreview step p95 (``ceil(p95 / period)``); the control
 step is the step time of the periods where the previewer did not run, and the
 previewer's rate is ``1 / (delay * period)`` (measured: ``1 / median`` of its runs).
+The control step is the compiled law (``split``) and, for the A/B, the Python law
+(``split_python_law``); each also timed back to back on the run's states (the law
+alone, caches warm, as on a core of its own).
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
@@ -22,19 +25,23 @@ Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from _common import arguments, compare_with_baseline, emit, print_table
+from multipreview.kinematics import Configuration
 from multipreview.peers import missing_peers, peer_controllers
-from multipreview.preview import CONTROLLERS, SplitPreview
+from multipreview.preview import CONTROLLERS, ControlState, SplitPreview
 from multipreview.scenario import Scenario, load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 PANDA = ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"
+#: The split's control-step times reported for the Python law too (the A/B).
+SPLIT_KEYS = ("control_step_median_s", "control_step_back_to_back_median_s")
 
 
 def time_controller(scen: Scenario, name: str, duration: float) -> dict[str, Any]:
@@ -55,26 +62,46 @@ def time_controller(scen: Scenario, name: str, duration: float) -> dict[str, Any
         "controller": ctrl,
         "step_time": run.step_time,
         "end": float(run.t[-1]),
+        "run": run,
     }
 
 
-def time_split(scen: Scenario, multi_p95: float, duration: float) -> dict[str, Any]:
+def time_split(scen: Scenario, multi_p95: float, duration: float, law: str) -> dict[str, Any]:
     """The split controller with its delay set from the synchronous step's p95."""
     period = scen.simulation.period
     delay = max(1, math.ceil(multi_p95 / period))
-    res = time_controller(scen, f"SplitPreview@split.delay={delay}", duration)
+    res = time_controller(scen, f"SplitPreview@split.delay={delay}@split.law={law}", duration)
     ctrl = res["controller"]
     assert isinstance(ctrl, SplitPreview)
     control = np.delete(res["step_time"], ctrl.previewer_periods)
     return {
+        "law": law,
         "delay_periods": delay,
         "control_step_median_s": float(np.median(control)) if control.size else None,
         "control_step_p95_s": float(np.percentile(control, 95)) if control.size else None,
+        "control_step_back_to_back_median_s": back_to_back(scen, ctrl, res["run"]),
         "previewer_hz": 1.0 / (delay * period),
         "previewer_hz_measured": 1.0 / float(np.median(ctrl.previewer_seconds)),
         "q_ref_age_s": [delay * period, (2 * delay - 1) * period],
         "rows_per_step": res["rows"],
     }
+
+
+def back_to_back(scen: Scenario, ctrl: SplitPreview, run: Any) -> float:
+    """Median time [s] of the control step's law on the run's states, one after the other.
+
+    As on a core of its own: no previewer and no simulation between two steps to
+    evict the law's code and data from the caches (the in-loop median has them).
+    """
+    period = scen.simulation.period
+    pairs = zip(run.t, run.q, strict=True)
+    states = [ControlState(float(t), Configuration(scen.robot, q)) for t, q in pairs]
+    times = []
+    for state, q_ref in zip(states, run.q_ref, strict=True):
+        t0 = time.perf_counter()
+        ctrl.velocities(state, q_ref, period)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
 
 
 def _row(scen: Scenario, name: str, r: dict[str, Any]) -> list[str]:
@@ -91,7 +118,9 @@ def main() -> None:
     scenes = [load_scenario("pa10-paper")] + ([] if args.quick else [load_scenario(str(PANDA))])
     timed = {s.name: {n: time_controller(s, n, duration) for n in names} for s in scenes}
     pa10 = timed["pa10-paper"]
-    split = time_split(scenes[0], pa10["MultiPreview"]["p95"], max(duration, 1.0))
+    p95, split_duration = pa10["MultiPreview"]["p95"], max(duration, 1.0)
+    split = time_split(scenes[0], p95, split_duration, "compiled")
+    python_law = time_split(scenes[0], p95, split_duration, "python")
     print_table(
         f"Control step ({duration:g} s at 10 ms, 1 thread, GA population 64, after a warm-up run)",
         ["scene", "controller", "steps", "median ms", "p95 ms", "rows/step"],
@@ -99,6 +128,8 @@ def main() -> None:
     )
     for key, value in split.items():
         print(f"split: {key} = {value}")
+    for key in SPLIT_KEYS:
+        print(f"split, Python law: {key} = {python_law[key]}")
     result: dict[str, Any] = {
         "bench": "controller",
         "scenario": "pa10-paper",
@@ -106,6 +137,7 @@ def main() -> None:
         "step_p95_s": {n: r["p95"] for n, r in pa10.items()},
         "rows_per_step": {n: r["rows"] for n, r in pa10.items() if n in CONTROLLERS},
         "split": split,
+        "split_python_law": {k: python_law[k] for k in SPLIT_KEYS},
         "missing_peers": missing_peers(),
     }
     if not args.quick:

@@ -54,6 +54,11 @@ class IKStatus(IntEnum):
         return self.label
 
 
+_EYE3 = np.eye(3)
+#: ``np.allclose(R R^T, I, atol=1e-9)``'s test, written out (allclose costs 28 us a call)
+_ORTHO_TOL = 1e-9 + 1e-5 * _EYE3
+
+
 @dataclass(frozen=True, init=False)
 class HandTarget:
     """A desired hand pose in the world frame; only the task rows are enforced.
@@ -71,7 +76,7 @@ class HandTarget:
         rot = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
         if rot.shape != (3, 3) or not np.all(np.isfinite(rot)):
             raise ShapeError(f"target rotation must be a finite (3, 3) matrix, got {rot.shape}")
-        if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-9) or np.linalg.det(rot) < 0:
+        if not (np.abs(rot @ rot.T - _EYE3) <= _ORTHO_TOL).all() or np.linalg.det(rot) < 0:
             raise ShapeError(f"target rotation is not a rotation matrix: {rot.tolist()}")
         object.__setattr__(self, "position", readonly(pos))
         object.__setattr__(self, "rotation", readonly(rot))
@@ -91,10 +96,18 @@ class TargetBatch(NamedTuple):
 
 def task_residual(conf: Configuration, task: TaskSpace, target: HandTarget) -> NDArray[np.float64]:
     """Hand error in the task rows ``(m,)`` [m, rad] (see module docstring)."""
+    return pose_residual(conf, task, target.position, target.rotation)
+
+
+def pose_residual(
+    conf: Configuration,
+    task: TaskSpace,
+    position: NDArray[np.float64],
+    rotation: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """:func:`task_residual` to a pose given as arrays (``(3,)`` [m], ``(3, 3)``), unchecked."""
     oMh = conf.data.oMf[conf.robot.tip_frame_ids[-1]]
-    err = np.concatenate(
-        [oMh.translation - target.position, pin.log3(oMh.rotation @ target.rotation.T)]
-    )
+    err = np.concatenate([oMh.translation - position, pin.log3(oMh.rotation @ rotation.T)])
     return err[task.rows]
 
 

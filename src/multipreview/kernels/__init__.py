@@ -9,13 +9,14 @@
 - :mod:`~multipreview.kernels.distance`: closed-form capsule-obstacle distances;
 - :mod:`~multipreview.kernels.amsip`: the fused AMSIP evaluator pass per configuration;
 - :mod:`~multipreview.kernels.clearing`: clearing niching of the GA;
-- :mod:`~multipreview.kernels.planning`: the global reference's DP step with checked moves.
+- :mod:`~multipreview.kernels.planning`: the global reference's DP step with checked moves;
+- :mod:`~multipreview.kernels.control`: the control law (Eqs. 27-28, the barriers, NNLS).
 
 Inputs travel as flat :class:`typing.NamedTuple` s of arrays (a problem, built once
 by the Python wrapper) and scratch NamedTuples built once per batch or thread
 chunk, never as numbered tuples. Outside this package only
-:class:`multipreview.chart.FastChart`, :mod:`multipreview.evaluator.fast` and the
-GA's thin wrappers call kernels.
+:class:`multipreview.chart.FastChart`, :mod:`multipreview.evaluator.fast`,
+:mod:`multipreview.preview.compiled` and the GA's thin wrappers call kernels.
 
 Kernels that allocate nothing (every per-row kernel and its helpers) are compiled
 with :data:`NO_NRT`: without numba's reference counting. Each array taken out of a

@@ -317,51 +317,73 @@ def _place(Rw, pw, j, local, cc, out):
         )
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
-def link_distances(prob, Rw, pw, ds, dist_out):
-    """Each intermediate link's signed distance to the analytic obstacles into ``dist_out``.
+@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+def capsule_distance(prob, Rw, pw, ds, cc):
+    """Signed distance [m] of link capsule ``cc`` to the analytic obstacles (+inf: none).
 
     ``prob`` carries the link capsules ``cap_joint, cap_a, cap_b, cap_r, cap_link`` and
     the obstacles ``obs_*``; ``Rw, pw`` are the joint frames, ``ds`` a
-    :class:`DistanceScratch`. A link without a capsule gets +inf. Each link segment
-    is taken into each obstacle's frame, ``R_o^T (x - p_o)``, where the obstacle is
-    centred (one loop: helper calls with many arrays cost more than the maths here).
+    :class:`DistanceScratch`. The capsule's segment is taken into each obstacle's
+    frame, ``R_o^T (x - p_o)``, where the obstacle is centred (one loop: helper calls
+    with many arrays cost more than the maths here).
     """
     cap_joint, cap_a, cap_b, cap_r = prob.cap_joint, prob.cap_a, prob.cap_b, prob.cap_r
     obs_kind, obs_R, obs_p, obs_param = prob.obs_kind, prob.obs_R, prob.obs_p, prob.obs_param
     wa, wb, ta, tb, h, z0, z1 = ds.wa, ds.wb, ds.ta, ds.tb, ds.h, ds.z0, ds.z1
+    j = cap_joint[cc] - 1
+    _place(Rw, pw, j, cap_a, cc, wa)
+    _place(Rw, pw, j, cap_b, cc, wb)
+    best = np.inf
+    for o in range(obs_kind.shape[0]):
+        kind = obs_kind[o]
+        if kind == OBS_OTHER:
+            continue
+        for r in range(3):
+            ta[r] = 0.0
+            tb[r] = 0.0
+            for e in range(3):
+                ta[r] += obs_R[o, e, r] * (wa[e] - obs_p[o, e])
+                tb[r] += obs_R[o, e, r] * (wb[e] - obs_p[o, e])
+        if kind == OBS_BOX:
+            h[0], h[1], h[2] = obs_param[o, 0], obs_param[o, 1], obs_param[o, 2]
+            dd = segment_box_sdf(ta, tb, h, ds.tsort)
+        elif kind == OBS_SPHERE:
+            z0[0] = z0[1] = z0[2] = 0.0
+            dd = segment_segment(ta, tb, z0, z0) - obs_param[o, 0]
+        else:  # OBS_CAPSULE, OBS_CYLINDER (the model arrays hold no other kind)
+            z0[0] = z0[1] = 0.0
+            z1[0] = z1[1] = 0.0
+            z0[2] = -obs_param[o, 1]
+            z1[2] = obs_param[o, 1]
+            dd = segment_segment(ta, tb, z0, z1) - obs_param[o, 0]
+            if kind == OBS_CYLINDER and dd - cap_r[cc] < best:
+                # the capsule of the cylinder's axis contains it: dd is a lower bound
+                dd = segment_cylinder_sdf(ta, tb, obs_param[o, 0], obs_param[o, 1])
+        best = min(best, dd - cap_r[cc])
+    return best
+
+
+@njit(cache=True, error_model="numpy", **NO_NRT)
+def link_distances(prob, Rw, pw, ds, dist_out):
+    """Each intermediate link's signed distance to the analytic obstacles into ``dist_out``.
+
+    The minimum of :func:`capsule_distance` over the link's capsules; a link without
+    a capsule gets +inf.
+    """
     for i in range(dist_out.shape[0]):
         dist_out[i] = np.inf
-    for cc in range(cap_joint.shape[0]):
-        j = cap_joint[cc] - 1
-        _place(Rw, pw, j, cap_a, cc, wa)
-        _place(Rw, pw, j, cap_b, cc, wb)
-        best = np.inf
-        for o in range(obs_kind.shape[0]):
-            kind = obs_kind[o]
-            if kind == OBS_OTHER:
-                continue
-            for r in range(3):
-                ta[r] = 0.0
-                tb[r] = 0.0
-                for e in range(3):
-                    ta[r] += obs_R[o, e, r] * (wa[e] - obs_p[o, e])
-                    tb[r] += obs_R[o, e, r] * (wb[e] - obs_p[o, e])
-            if kind == OBS_BOX:
-                h[0], h[1], h[2] = obs_param[o, 0], obs_param[o, 1], obs_param[o, 2]
-                dd = segment_box_sdf(ta, tb, h, ds.tsort)
-            elif kind == OBS_SPHERE:
-                z0[0] = z0[1] = z0[2] = 0.0
-                dd = segment_segment(ta, tb, z0, z0) - obs_param[o, 0]
-            else:  # OBS_CAPSULE, OBS_CYLINDER (the model arrays hold no other kind)
-                z0[0] = z0[1] = 0.0
-                z1[0] = z1[1] = 0.0
-                z0[2] = -obs_param[o, 1]
-                z1[2] = obs_param[o, 1]
-                dd = segment_segment(ta, tb, z0, z1) - obs_param[o, 0]
-                if kind == OBS_CYLINDER and dd - cap_r[cc] < best:
-                    # the capsule of the cylinder's axis contains it: dd is a lower bound
-                    dd = segment_cylinder_sdf(ta, tb, obs_param[o, 0], obs_param[o, 1])
-            best = min(best, dd - cap_r[cc])
+    for cc in range(prob.cap_joint.shape[0]):
         li = prob.cap_link[cc]
-        dist_out[li] = min(dist_out[li], best)
+        dist_out[li] = min(dist_out[li], capsule_distance(prob, Rw, pw, ds, cc))
+
+
+@njit(cache=True, error_model="numpy", **NO_NRT)
+def some_link_distances(prob, Rw, pw, ds, links, dist_out):
+    """:func:`link_distances` of the links where ``links`` is True; the others untouched."""
+    for i in range(dist_out.shape[0]):
+        if links[i]:
+            dist_out[i] = np.inf
+    for cc in range(prob.cap_joint.shape[0]):
+        li = prob.cap_link[cc]
+        if links[li]:
+            dist_out[li] = min(dist_out[li], capsule_distance(prob, Rw, pw, ds, cc))

@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import nnls
 
-from multipreview.chart import task_residual
+from multipreview.chart import pose_residual
 from multipreview.config import check_fields, require
 from multipreview.errors import ShapeError
 from multipreview.field import ChartField
@@ -249,24 +249,28 @@ class Controller(ABC):
         last, self._last_t = self._last_t, t
         return t - last if last is not None and t > last else None
 
-    def hand_velocity(self, state: ControlState, dt: float | None) -> NDArray[np.float64]:
-        """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)``.
+    def feed_forward(
+        self, t: float, dt: float | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The hand target at ``t`` [s] and the linear ``dr_d``: ``p_d``, ``R_d``, ``(3,)`` [m/s].
 
         ``dr_d`` is the path's secant over the period ``dt`` [s],
         ``(r_d(t + dt) - r_d(t)) / dt`` (the tangent when ``dt`` is None): the hand then
         follows a corner of the path, where the tangent jumps, without the lag
-        ``|jump| / K_p`` the tangent gives.
+        ``|jump| / K_p`` the tangent gives; its angular part is 0. The pose
+        (``(3,)`` [m], ``(3, 3)``) is the path's, unchecked (a
+        :class:`~multipreview.chart.HandTarget` costs 18 us to check).
         """
-        t = state.t
-        target = self.path.target(t)
         if dt is not None:
-            linear = (self.path.position(t + dt) - target.position) / dt
-        else:
-            linear = self.path.velocity_at(t)
-        feed = np.concatenate([linear, np.zeros(3)])
-        return np.asarray(
-            feed[self.task.rows] - self.gains.K_p * task_residual(state.conf, self.task, target)
-        )
+            p_d, ahead = self.path.position(np.array([t, t + dt]))
+            return p_d, self.path.rotation_at(t), (ahead - p_d) / dt
+        return self.path.position(t), self.path.rotation_at(t), self.path.velocity_at(t)
+
+    def hand_velocity(self, state: ControlState, dt: float | None) -> NDArray[np.float64]:
+        """``dr_nd = dr_d + K_p (r_d - r)`` in the task rows ``(m,)`` (:meth:`feed_forward`)."""
+        p_d, R_d, linear = self.feed_forward(state.t, dt)
+        feed = np.concatenate([linear, np.zeros(3)])[self.task.rows]
+        return np.asarray(feed - self.gains.K_p * pose_residual(state.conf, self.task, p_d, R_d))
 
     def step(self, q: NDArray[np.float64], t: float) -> ControlOutput:
         """Joint velocities at configuration ``q`` [rad] and time ``t`` [s] (Eq. 27-28)."""
@@ -275,19 +279,31 @@ class Controller(ABC):
     def step_state(self, state: ControlState) -> ControlOutput:
         """:meth:`step` on a state whose kinematics are already computed."""
         out = self.reference(state)
+        out.dq_task, out.dq_null = self.velocities(state, out.q_ref, self.period(state.t))
+        return out
+
+    def velocities(
+        self, state: ControlState, q_ref: NDArray[np.float64], dt: float | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(dq_task, dq_null)`` [rad/s]: the law (Eq. 27-28 with the barriers) towards ``q_ref``.
+
+        Args:
+            state: the time and the kinematics at q.
+            q_ref: ``(nq,)`` the null-space term's reference [rad].
+            dt: the period [s] of the path's secant (None: its tangent).
+
+        Raises:
+            ShapeError: the hand part, or a barrier's rows, are not finite.
+        """
         Jn = self.task.select(state.conf.frame_jacobian(self.robot.hand))
         Jp = pinv(Jn)
         P = np.eye(self.robot.nq) - Jp @ Jn
-        dq_task = Jp @ self.hand_velocity(state, self.period(state.t))
+        dq_task = Jp @ self.hand_velocity(state, dt)
         if not np.all(np.isfinite(dq_task)):
-            raise ShapeError(
-                f"{self.name} at t = {state.t:.3f} s: the hand part of the joint velocities "
-                f"is not finite ({dq_task} rad/s): the path's velocity or target is not finite"
-            )
-        v = self.gains.K_v * self.E * (out.q_ref - state.conf.q)
+            raise task_error(self.name, state.t, dq_task)
+        v = self.gains.K_v * self.E * (q_ref - state.conf.q)
         v = v * null_speed_scale(dq_task, P @ v, self.robot.velocity_limit)
-        out.dq_task, out.dq_null = dq_task, P @ self.barriers(state, v, P, dq_task)
-        return out
+        return dq_task, P @ self.barriers(state, v, P, dq_task)
 
     def barriers(
         self,
@@ -323,10 +339,7 @@ class Controller(ABC):
             if not (np.isfinite(A).all() and np.isfinite(b).all())
         ]
         if bad:
-            raise ShapeError(
-                f"{self.name} at t = {state.t:.3f} s: the {', '.join(bad)} rows are not "
-                f"finite (hand part up to {np.max(np.abs(dq_task)):.3g} rad/s)"
-            )
+            raise rows_error(self.name, state.t, bad, dq_task)
         soft = [
             (*pot.hold(), 1e3),
             (*lim.hold(), 1e2),
@@ -410,6 +423,22 @@ class Controller(ABC):
         G = self.potential_gradient(state)[inside]
         rate = -self.gains.K_s * (phi[inside] - self.gains.barrier_potential())
         return BarrierRows((G @ P)[:, self.field.redundant_index], rate, G @ dq_task)
+
+
+def task_error(name: str, t: float, dq_task: NDArray[np.float64]) -> ShapeError:
+    """The error of a hand part that is not finite (controller ``name`` at ``t`` [s])."""
+    return ShapeError(
+        f"{name} at t = {t:.3f} s: the hand part of the joint velocities "
+        f"is not finite ({dq_task} rad/s): the path's velocity or target is not finite"
+    )
+
+
+def rows_error(name: str, t: float, sources: list[str], dq_task: NDArray[np.float64]) -> ShapeError:
+    """The error of barrier rows that are not finite, naming their ``sources``."""
+    return ShapeError(
+        f"{name} at t = {t:.3f} s: the {', '.join(sources)} rows are not "
+        f"finite (hand part up to {np.max(np.abs(dq_task)):.3g} rad/s)"
+    )
 
 
 def least_change(

@@ -23,6 +23,12 @@ simulation records each period's step time; the periods where the previewer ran
 are listed in :attr:`SplitPreview.previewer_periods`, so the control step's own
 time is the step time of the other periods.
 
+The control step is :class:`~multipreview.preview.compiled.CompiledLaw` (one
+compiled call: the hand part, the attraction and the barriers; ``law =
+"compiled"``, the default) or the Python law of the base class (``law = "python"``,
+for a scene whose distances need Coal); the two give the same velocities (tests
+hold them to 1e-6).
+
 Not simulated here: a previewer in a background thread (the previewer is Python
 that holds the GIL for most of its time, so a thread would not run beside the
 control step; that needs the nogil kernels of issue 12, item 1).
@@ -34,12 +40,19 @@ import dataclasses
 import time
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import NDArray
+
 from multipreview.config import check_fields, require
 from multipreview.field import ChartField
 from multipreview.path import HandPath
 from multipreview.preview.base import Controller, ControllerSettings, ControlOutput, ControlState
+from multipreview.preview.compiled import CompiledLaw
 from multipreview.preview.multi_preview import MultiPreview
 from multipreview.preview.no_preview import gradient_reference
+
+#: The control step's law: compiled (:class:`CompiledLaw`) or the base class's Python.
+LAWS = ("compiled", "python")
 
 
 @dataclass(frozen=True)
@@ -49,13 +62,16 @@ class SplitConfig:
     Attributes:
         delay: periods between the start of a preview and the use of its ``q_ref``
             (>= 1; the previewer's rate is ``1 / (delay * period)``).
+        law: the control step's law, ``"compiled"`` or ``"python"``.
     """
 
     delay: int = 10
+    law: str = "compiled"
 
     def __post_init__(self) -> None:
         check_fields(self)
         require(self.delay >= 1, self, "delay", ">= 1 [periods]", self.delay)
+        require(self.law in LAWS, self, "law", f"one of {LAWS}", self.law)
 
 
 class SplitPreview(Controller):
@@ -69,11 +85,23 @@ class SplitPreview(Controller):
 
     name = "SplitPreview"
 
-    def __init__(self, previewer: MultiPreview, config: SplitConfig | None = None) -> None:
-        """Wrap ``previewer`` (its path, field and gains are this controller's)."""
+    def __init__(
+        self,
+        previewer: MultiPreview,
+        config: SplitConfig | None = None,
+        law: CompiledLaw | None = None,
+    ) -> None:
+        """Wrap ``previewer`` (its path, field and gains are this controller's).
+
+        Args:
+            previewer: the multi-preview controller.
+            config: the delay (``config.law`` is read by :meth:`from_settings`).
+            law: the control step's compiled law (None: the Python law).
+        """
         super().__init__(previewer.path, previewer.field, previewer.gains)
         self.previewer = previewer
         self.config = config or SplitConfig()
+        self.law = law
         self.previewer_periods: list[int] = []
         self.previewer_seconds: list[float] = []
         self._n = 0
@@ -85,7 +113,18 @@ class SplitPreview(Controller):
         cls, path: HandPath, field: ChartField, settings: ControllerSettings
     ) -> SplitPreview:
         """A :class:`MultiPreview` from the same settings, split by ``[controller.split]``."""
-        return cls(MultiPreview.from_settings(path, field, settings), settings.options.get("split"))
+        config = settings.options.get("split") or SplitConfig()
+        law = CompiledLaw(field, settings.gains) if config.law == "compiled" else None
+        return cls(MultiPreview.from_settings(path, field, settings), config, law)
+
+    def velocities(
+        self, state: ControlState, q_ref: NDArray[np.float64], dt: float | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The control step's law: the compiled one if given, else the base class's."""
+        if self.law is None:
+            return super().velocities(state, q_ref, dt)
+        p_d, R_d, linear = self.feed_forward(state.t, dt)
+        return self.law.velocities(state.conf.q, q_ref, (p_d, R_d), linear, (self.name, state.t))
 
     def prepare(self, state: ControlState) -> None:
         """Converge the previewer and publish its first answer (as if run before t0)."""

@@ -1,0 +1,479 @@
+"""The control law compiled: Eqs. 27-28 with the barriers, one call per control period.
+
+The same maths as :class:`multipreview.preview.base.Controller` (``velocities``,
+``barriers``, ``least_change``, ``soft_change``), held to it by the tests: the hand
+part ``J_n^+ dr_nd``, the attraction ``K_v E (q_ref - q)`` scaled onto the speed
+limits, and its least change under the speed limits (hard), the potential barrier
+of every link inside ``d_s`` (gradient by central differences of the link distances)
+and the joint-limit barrier (soft, by weight). The least-distance programmes are
+solved by Lawson and Hanson's reduction to non-negative least squares, with their
+NNLS active-set method (Solving Least Squares Problems, ch. 23; scipy's ``nnls``
+is the same method).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from multipreview.kernels.chart import chart_scratch, task_residual
+from multipreview.kernels.distance import distance_scratch, link_distances, some_link_distances
+from multipreview.kernels.kinematics import chain_frames, frames_scratch, jacobian_column
+
+#: Status bits of :func:`control_law` (= ``multipreview.preview.compiled.LawStatus``).
+LAW_OK, LAW_TASK, LAW_SPEED, LAW_POTENTIAL, LAW_LIMIT, LAW_OVERFLOW = 0, 1, 2, 4, 8, 16
+
+#: As ``multipreview.preview.base.GIVE`` [rad/s].
+GIVE = 0.1
+
+#: As ``multipreview.kinematics.RANK_RTOL``.
+RANK_RTOL = 1e-9
+
+
+class LawProblem(NamedTuple):
+    """The control law's fixed inputs (flat, like the other problems).
+
+    Attributes:
+        R_par, p_par, axis, prismatic, tip_local, hand_rotation: the chain
+            (:class:`~multipreview.kernels.model.ModelArrays`).
+        rows: ``(m,)`` task rows of the 6-row hand Jacobian.
+        red: ``(k,)`` indices of the redundant joints.
+        cap_joint, cap_a, cap_b, cap_r, cap_link, obs_kind, obs_R, obs_p, obs_param:
+            link capsules and obstacles (:class:`~multipreview.kernels.amsip.AmsipProblem`).
+        n_links: L, the links with a distance.
+        lower, upper, vmax: ``(n,)`` joint limits [rad] and speed limits [rad/s].
+        d_s: the safety distance [m].
+        K_p, K_v, K_s, phi_m, h, K_l, limit_margin: the gains
+            (:class:`~multipreview.preview.base.Gains`; ``phi_m`` its barrier potential).
+    """
+
+    R_par: NDArray[np.float64]
+    p_par: NDArray[np.float64]
+    axis: NDArray[np.float64]
+    prismatic: NDArray[np.bool_]
+    tip_local: NDArray[np.float64]
+    hand_rotation: NDArray[np.float64]
+    rows: NDArray[np.int64]
+    red: NDArray[np.int64]
+    cap_joint: NDArray[np.int64]
+    cap_a: NDArray[np.float64]
+    cap_b: NDArray[np.float64]
+    cap_r: NDArray[np.float64]
+    cap_link: NDArray[np.int64]
+    obs_kind: NDArray[np.int64]
+    obs_R: NDArray[np.float64]
+    obs_p: NDArray[np.float64]
+    obs_param: NDArray[np.float64]
+    n_links: int
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    vmax: NDArray[np.float64]
+    d_s: float
+    K_p: float
+    K_v: float
+    K_s: float
+    phi_m: float
+    h: float
+    K_l: float
+    limit_margin: float
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _column_dot(v, A, j, c):
+    """``v . A[j:, c]``."""
+    acc = 0.0
+    for i in range(v.size):
+        acc += v[i] * A[j + i, c]
+    return acc
+
+
+@njit(cache=True, error_model="numpy")
+def _passive_lstsq(E, e, passive):
+    """Least squares on the passive columns of E, zero elsewhere (Householder QR).
+
+    The passive columns are independent (Lawson and Hanson's invariant); a column
+    that is numerically dependent on the previous ones gets 0.
+    """
+    cols = np.flatnonzero(passive)
+    mr, p = E.shape[0], cols.size
+    A = np.ascontiguousarray(E[:, cols])
+    y = e.copy()
+    for j in range(min(p, mr)):
+        v = A[j:, j].copy()
+        norm = math.sqrt(_dot(v, v, 0, v.size))
+        if norm == 0.0:
+            continue
+        v[0] += math.copysign(norm, v[0])
+        vn = _dot(v, v, 0, v.size)
+        for c in range(j, p):
+            f = 2.0 * _column_dot(v, A, j, c) / vn
+            for i in range(v.size):
+                A[j + i, c] -= f * v[i]
+        f = 2.0 * _dot(v, y[j:], 0, v.size) / vn
+        for i in range(v.size):
+            y[j + i] -= f * v[i]
+    s = np.zeros(E.shape[1])
+    big = max(1.0, np.max(np.abs(A))) if p > 0 else 1.0
+    for j in range(min(p, mr) - 1, -1, -1):
+        acc = y[j]
+        for c in range(j + 1, min(p, mr)):
+            acc -= A[j, c] * s[cols[c]]
+        s[cols[j]] = acc / A[j, j] if abs(A[j, j]) > 1e-14 * big else 0.0
+    return s
+
+
+@njit(cache=True, error_model="numpy")
+def _interpolate(x, s, passive, tol):
+    """Lawson-Hanson's inner step: move x towards s until a passive entry hits 0."""
+    alpha = 2.0
+    for j in range(x.size):
+        if passive[j] and s[j] <= tol:
+            alpha = min(alpha, x[j] / (x[j] - s[j]))
+    for j in range(x.size):
+        x[j] += alpha * (s[j] - x[j])
+        if passive[j] and x[j] <= tol:
+            passive[j] = False
+            x[j] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def nnls(E, e, maxiter):
+    """``argmin |E u - e|`` over ``u >= 0`` (Lawson and Hanson's active set); ``(u, ok)``.
+
+    ``ok`` is False when ``maxiter`` least-squares solves did not settle (scipy's
+    ``nnls`` raises there).
+    """
+    nc = E.shape[1]
+    u = np.zeros(nc)
+    passive = np.zeros(nc, dtype=np.bool_)
+    tol = 10.0 * 2.220446049250313e-16 * max(E.shape[0], nc) * max(1.0, np.max(np.abs(E)))
+    w = E.T @ e
+    it = 0
+    while True:
+        t, best = -1, tol
+        for j in range(nc):
+            if not passive[j] and w[j] > best:
+                t, best = j, w[j]
+        if t < 0:
+            return u, True
+        passive[t] = True
+        while True:
+            it += 1
+            if it > maxiter:
+                return u, False
+            s = _passive_lstsq(E, e, passive)
+            if np.all(s[passive] > tol):
+                u[:] = s
+                break
+            _interpolate(u, s, passive, tol)
+        w = E.T @ (e - E @ u)
+
+
+@njit(cache=True, error_model="numpy")
+def least_change(A, b, z):
+    """As ``preview.base.least_change``: the nearest x to z with ``A x >= b``; ``(x, status)``.
+
+    ``status``: 0 solved, 1 no x meets every row, :data:`LAW_OVERFLOW` the bounds
+    overflow.
+    """
+    norms = np.sqrt(np.sum(A * A, axis=1))
+    use = np.flatnonzero(norms > 1e-9)
+    Au = A[use] / norms[use].reshape(-1, 1)
+    bu = b[use] / norms[use]
+    h = bu - Au @ z
+    if not np.all(np.isfinite(h)):
+        return z.copy(), LAW_OVERFLOW
+    if not np.any(h > 1e-12):
+        return z.copy(), 0
+    k, scale = z.size, np.max(np.abs(h))
+    E = np.empty((k + 1, use.size))
+    E[:k] = Au.T
+    E[k] = h / scale
+    e = np.zeros(k + 1)
+    e[k] = 1.0
+    u, ok = nnls(E, e, 3 * use.size)
+    r = E @ u - e
+    if not ok or abs(r[k]) < 1e-9:
+        return z.copy(), 1
+    x = z - scale * (r[:k] / r[k])
+    if np.any(Au @ x < bu - 1e-7 * (1.0 + np.abs(bu))):
+        return z.copy(), 1
+    return x, 0
+
+
+@njit(cache=True, error_model="numpy")
+def soft_change(H, c, S, sb, w, z):
+    """As ``preview.base.soft_change`` with the soft levels stacked: ``(x, status)``.
+
+    Args:
+        H: ``(h, k)`` hard rows ``H x >= c``.
+        c: ``(h,)`` their bounds.
+        S: ``(r, k)`` soft rows ``S x >= sb``.
+        sb: ``(r,)`` their bounds.
+        w: ``(r,)`` each soft row's weight.
+        z: ``(k,)`` the point to correct.
+    """
+    x, status = least_change(np.vstack((H, S)), np.concatenate((c, sb)), z)
+    if status != 1:
+        return x, status
+    k, r = z.size, sb.size
+    x0, status = least_change(H, c, z)
+    if status == 1:
+        x0 = np.zeros(k)
+    norms = np.maximum(np.sqrt(np.sum(S * S, axis=1)), 1e-300)
+    Su, su = S / norms.reshape(-1, 1), sb / norms
+    gap = np.maximum(su - Su @ x0, 0.0) + GIVE
+    M = np.zeros((H.shape[0] + r, k + r))
+    M[: H.shape[0], :k] = H
+    M[H.shape[0] :, :k] = Su
+    for i in range(r):
+        M[H.shape[0] + i, k + i] = gap[i] / w[i]
+    u, status = least_change(M, np.concatenate((c, su)), np.concatenate((z, np.zeros(r))))
+    if status == 1:
+        return x0, 0
+    return u[:k], status
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dot(x, y, start, stop):
+    """``x[start:stop] . y[start:stop]``."""
+    acc = 0.0
+    for i in range(start, stop):
+        acc += x[i] * y[i]
+    return acc
+
+
+@njit(cache=True, error_model="numpy")
+def _svd_pinv(J):
+    """``J^+`` with the rank tolerance of ``kinematics.pinv`` (SVD)."""
+    U, s, Vt = np.linalg.svd(J, full_matrices=False)
+    cut = RANK_RTOL * max(1.0, s[0]) if s.size else 0.0
+    out = np.zeros((J.shape[1], J.shape[0]))
+    for i in range(s.size):
+        if s[i] > cut:
+            out += np.outer(Vt[i], U[:, i]) / s[i]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _pinv(J):
+    """``J^+`` of a wide ``J (m, n)``: ``J^T (J J^T)^-1`` by Cholesky, or the SVD's.
+
+    The normal equations lose ``cond(J)^2`` of precision: they are used only where
+    the Cholesky pivots say ``cond(J J^T) < 1e6`` or so (relative error ~1e-10);
+    elsewhere, near a singularity, the SVD with ``kinematics.pinv``'s rank tolerance.
+    """
+    m = J.shape[0]
+    G = J @ J.T
+    Lc = np.zeros((m, m))
+    top = 0.0
+    for a in range(m):
+        top = max(top, G[a, a])
+    for a in range(m):
+        acc = G[a, a] - _dot(Lc[a], Lc[a], 0, a)
+        if not acc > 1e-6 * top:
+            return _svd_pinv(J)
+        Lc[a, a] = math.sqrt(acc)
+        for b in range(a + 1, m):
+            Lc[b, a] = (G[b, a] - _dot(Lc[b], Lc[a], 0, a)) / Lc[a, a]
+    X = np.ascontiguousarray(J.T.copy())  # solve X (L L^T) = J^T: rows of X
+    for r in range(X.shape[0]):
+        y = X[r]
+        for a in range(m):
+            y[a] = (y[a] - _dot(Lc[a], y, 0, a)) / Lc[a, a]
+        for a in range(m - 1, -1, -1):
+            acc = y[a]
+            for b in range(a + 1, m):
+                acc -= Lc[b, a] * y[b]
+            y[a] = acc / Lc[a, a]
+    return X
+
+
+@njit(cache=True, error_model="numpy")
+def hand_part(q, linear, p_d, R_d, prob):
+    """``(J_n^+ dr_nd, P)``: the hand part [rad/s] and the null-space projector.
+
+    ``linear (3,)`` is the path's linear feed-forward [m/s] (``dr_d``), ``p_d, R_d``
+    the hand target.
+    """
+    n, m = q.size, prob.rows.size
+    sc = chart_scratch(n, m)
+    r = np.empty(m)
+    task_residual(q, prob, p_d, R_d, sc, r)
+    Jn = np.empty((m, n))
+    for j in range(n):
+        jacobian_column(sc.fr.tips, sc.fr.pw, sc.fr.aw, prob.prismatic, n - 1, j, sc.col)
+        for a in range(m):
+            Jn[a, j] = sc.col[prob.rows[a]]
+    Jp = _pinv(Jn)
+    for a in range(m):  # dr_nd = dr_d + K_p (r_d - r), dr_d's angular rows 0
+        r[a] = (linear[prob.rows[a]] if prob.rows[a] < 3 else 0.0) - prob.K_p * r[a]
+    return Jp @ r, np.eye(n) - Jp @ Jn
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _potential(d, d_s):
+    """``phi(d)`` (as ``potential.link_potential``: NaN and deep penetrations clamped)."""
+    di = -1.0 if math.isnan(d) else max(d, -1.0)
+    gap = (d_s - min(di, d_s)) / d_s
+    return -1000.0 * gap * gap + 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def potentials(q, prob):
+    """``(L,)`` link potentials ``phi_i`` at q [rad]."""
+    fr, ds = frames_scratch(q.size), distance_scratch()
+    d = np.empty(prob.n_links)
+    chain_frames(q, prob, fr)
+    link_distances(prob, fr.Rw, fr.pw, ds, d)
+    for i in range(d.size):
+        d[i] = _potential(d[i], prob.d_s)
+    return d
+
+
+@njit(cache=True, error_model="numpy")
+def potential_gradient(q, links, prob):
+    """``(L, n)``: ``dphi_i/dq`` of the ``links`` (central differences, step h; 0 elsewhere).
+
+    As ``Controller.potential_gradient`` on those rows: a joint beyond every capsule
+    of a link leaves its distance unchanged, so its column is 0 without a look.
+    """
+    n, L = q.size, prob.n_links
+    fr, ds = frames_scratch(n), distance_scratch()
+    last = 0
+    for cc in range(prob.cap_joint.size):
+        if links[prob.cap_link[cc]]:
+            last = max(last, prob.cap_joint[cc])
+    G = np.zeros((L, n))
+    d, x = np.empty(L), q.copy()
+    for j in range(min(n, last)):
+        for sign in (1.0, -1.0):
+            x[j] = q[j] + sign * prob.h
+            chain_frames(x, prob, fr)
+            some_link_distances(prob, fr.Rw, fr.pw, ds, links, d)
+            for i in range(L):
+                if links[i]:
+                    G[i, j] += sign * _potential(d[i], prob.d_s)
+        x[j] = q[j]
+    return G / (2.0 * prob.h)
+
+
+@njit(cache=True, error_model="numpy")
+def potential_rows(q, P, dq_task, vm, prob):
+    """The potential barrier's rows ``(A, rate, hand)``, one per link with ``phi_i < 0``.
+
+    A row that every joint speed within ``vm`` [rad/s] meets is left out: under the
+    speed rows it cannot bind (``|G_i . dq| <= |G_i| . vm``), so the programme's
+    solution is the same.
+    """
+    k = prob.red.size
+    if prob.K_s == 0.0:
+        return np.zeros((0, k)), np.zeros(0), np.zeros(0)
+    phi = potentials(q, prob)
+    inside = np.flatnonzero(phi < 0.0)
+    if inside.size == 0:
+        return np.zeros((0, k)), np.zeros(0), np.zeros(0)
+    G = np.ascontiguousarray(potential_gradient(q, phi < 0.0, prob)[inside])
+    rate = -prob.K_s * (phi[inside] - prob.phi_m)
+    keep = np.flatnonzero(rate >= -(np.abs(G) @ vm))  # else the speed limits imply the row
+    G = np.ascontiguousarray(G[keep])
+    A = np.ascontiguousarray((G @ P)[:, prob.red])
+    return A, rate[keep], G @ dq_task
+
+
+@njit(cache=True, error_model="numpy")
+def limit_rows(q, P, dq_task, vm, prob):
+    """The joint-limit barrier's rows ``(A, rate, hand)`` (none with K_l = 0).
+
+    One per joint near enough to a limit to bind: joint j's row
+    ``s_j dq_j >= rate_j`` with ``rate_j < -vm_j`` is implied by its speed rows
+    ``|dq_j| <= vm_j`` and left out (the same solution).
+    """
+    k = prob.red.size
+    if prob.K_l == 0.0:
+        return np.zeros((0, k)), np.zeros(0), np.zeros(0)
+    sign = np.where(q - prob.lower <= prob.upper - q, 1.0, -1.0)
+    rate = -prob.K_l * (np.minimum(q - prob.lower, prob.upper - q) - prob.limit_margin)
+    keep = np.flatnonzero(rate >= -vm)  # else joint j's speed rows imply its row
+    A = np.ascontiguousarray((sign.reshape(-1, 1) * P[:, prob.red])[keep])
+    return A, rate[keep], (sign * dq_task)[keep]
+
+
+@njit(cache=True, error_model="numpy")
+def _null_speed_scale(dq_task, dq_null, vmax):
+    """As ``preview.base.null_speed_scale``."""
+    s = 1.0
+    for j in range(dq_task.size):
+        if abs(dq_task[j] + dq_null[j]) > vmax[j] and dq_null[j] != 0.0:
+            bound = math.copysign(vmax[j], dq_null[j])
+            s = min(s, (bound - dq_task[j]) / dq_null[j])
+    return max(0.0, s)
+
+
+@njit(cache=True, error_model="numpy")
+def _finite(A, b):
+    return np.all(np.isfinite(A)) and np.all(np.isfinite(b))
+
+
+@njit(cache=True, error_model="numpy")
+def barrier_change(q, v, P, dq_task, prob):
+    """``v_z`` changed least under the speed limits and the barriers (``Controller.barriers``).
+
+    Returns ``(v_z, status)`` with the :data:`LAW_SPEED`, :data:`LAW_POTENTIAL` and
+    :data:`LAW_LIMIT` bits of the sources whose rows are not finite.
+    """
+    red = prob.red
+    vm = np.maximum(prob.vmax, np.abs(dq_task))
+    Pz = np.ascontiguousarray(P[:, red])
+    H, c = np.vstack((Pz, -Pz)), np.concatenate((-vm - dq_task, dq_task - vm))
+    pA, prate, phand = potential_rows(q, P, dq_task, vm, prob)
+    lA, lrate, lhand = limit_rows(q, P, dq_task, vm, prob)
+    status = 0
+    if not _finite(H, c):
+        status |= LAW_SPEED
+    if not _finite(pA, prate - phand):
+        status |= LAW_POTENTIAL
+    if not _finite(lA, lrate - lhand):
+        status |= LAW_LIMIT
+    if status:
+        return v[red].copy(), status
+    S = np.vstack((pA, lA, pA, lA))
+    hold_p, hold_l = np.minimum(prate, 0.0) - phand, np.minimum(lrate, 0.0) - lhand
+    sb = np.concatenate((hold_p, hold_l, prate - phand, lrate - lhand))
+    w = np.concatenate(
+        (np.full(prate.size, 1e3), np.full(lrate.size, 1e2), np.full(prate.size + lrate.size, 10.0))
+    )
+    return soft_change(H, c, S, sb, w, np.ascontiguousarray(v[red]))
+
+
+@njit(cache=True, error_model="numpy")
+def control_law(q, q_ref, linear, p_d, R_d, prob, dq_task, dq_null):
+    """One period of the law into ``dq_task, dq_null`` [rad/s]; returns the status bits.
+
+    Args:
+        q: ``(n,)`` the configuration [rad].
+        q_ref: ``(n,)`` the null-space term's reference [rad].
+        linear: ``(3,)`` the path's linear feed-forward ``dr_d`` [m/s].
+        p_d: ``(3,)`` the hand target's position [m].
+        R_d: ``(3, 3)`` its orientation.
+        prob: the :class:`LawProblem`.
+        dq_task: ``(n,)`` out: the hand part [rad/s].
+        dq_null: ``(n,)`` out: the null-space part [rad/s].
+    """
+    n = q.size
+    dt, P = hand_part(q, linear, p_d, R_d, prob)
+    dq_task[:] = dt
+    if not np.all(np.isfinite(dt)):
+        return LAW_TASK
+    E = np.zeros(n)
+    E[prob.red] = 1.0
+    v = prob.K_v * E * (q_ref - q)
+    v = v * _null_speed_scale(dt, P @ v, prob.vmax)
+    vz, status = barrier_change(q, v, P, dt, prob)
+    v[prob.red] = vz
+    dq_null[:] = P @ v
+    return status

@@ -1,0 +1,143 @@
+"""The control law as one compiled call (issue 12, item 3: the split's control step).
+
+:class:`CompiledLaw` computes what :meth:`Controller.velocities
+<multipreview.preview.base.Controller.velocities>` computes (Eqs. 27-28 with the
+barriers; the module docstring of :mod:`multipreview.preview.base` gives the
+equations) in one call of :func:`multipreview.kernels.control.control_law`: the
+hand part, the attraction scaled onto the speed limits and its least change under
+the speed limits and the barriers. Tests hold the two to each other. It needs
+every link-obstacle distance in closed form (the fast evaluator's capsules against
+boxes, spheres, capsules, cylinders): the potential's gradient is taken on the
+kernel's distances, with no Coal call.
+"""
+
+from __future__ import annotations
+
+from enum import IntFlag
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multipreview.errors import MultipreviewError, ShapeError
+from multipreview.evaluator.fast import FastEvaluator
+from multipreview.field import ChartField
+from multipreview.kernels import control as K
+from multipreview.kernels.model import model_arrays
+from multipreview.preview.base import Gains, rows_error, task_error
+
+
+class LawStatus(IntFlag):
+    """What :func:`~multipreview.kernels.control.control_law` found wrong (bits)."""
+
+    OK = K.LAW_OK
+    TASK = K.LAW_TASK
+    SPEED = K.LAW_SPEED
+    POTENTIAL = K.LAW_POTENTIAL
+    JOINT_LIMIT = K.LAW_LIMIT
+    OVERFLOW = K.LAW_OVERFLOW
+
+
+#: The row sources of the status bits, named as ``Controller.barriers`` names them.
+_SOURCES = {
+    LawStatus.SPEED: "speed",
+    LawStatus.POTENTIAL: "potential",
+    LawStatus.JOINT_LIMIT: "joint limit",
+}
+
+
+class CompiledLaw:
+    """Eq. 27-28 with the barriers, compiled (the same law as ``Controller.velocities``).
+
+    Attributes:
+        problem: the kernel's fixed inputs (:class:`~multipreview.kernels.control.LawProblem`).
+    """
+
+    def __init__(self, field: ChartField, gains: Gains) -> None:
+        """Read the chain, the capsules, the obstacles and the gains into the kernel's arrays.
+
+        Args:
+            field: the chart field (robot, task, redundant joints); its evaluator must
+                be the fast one with every link-obstacle pair in closed form.
+            gains: the control law's gains.
+
+        Raises:
+            MultipreviewError: the evaluator is not ``fast``, or leaves pairs to Coal.
+        """
+        ev = field.evaluator
+        if not isinstance(ev, FastEvaluator):
+            raise MultipreviewError(
+                f"the compiled control law needs the 'fast' evaluator backend, got "
+                f"{type(ev).__name__}; choose backend 'fast', or the Python law"
+            )
+        if ev.coal_pairs:
+            a, b = ev.coal_pairs[0]
+            raise MultipreviewError(
+                f"the compiled control law needs closed-form distances; link shape "
+                f"{ev.shapes[a].name!r} against obstacle {ev.scene.shapes[b].name!r} "
+                f"is left to Coal ({len(ev.coal_pairs)} such pairs): use the Python law"
+            )
+        chain, prob, robot = model_arrays(field.robot), ev.problem, field.robot
+        self.problem = K.LawProblem(
+            *chain,
+            rows=prob.rows,
+            red=np.asarray(field.redundant_index, dtype=np.int64),
+            cap_joint=prob.cap_joint, cap_a=prob.cap_a, cap_b=prob.cap_b, cap_r=prob.cap_r,
+            cap_link=prob.cap_link, obs_kind=prob.obs_kind, obs_R=prob.obs_R,
+            obs_p=prob.obs_p, obs_param=prob.obs_param,
+            n_links=int(ev.n_links),
+            lower=np.asarray(robot.lower, dtype=float),
+            upper=np.asarray(robot.upper, dtype=float),
+            vmax=np.asarray(robot.velocity_limit, dtype=float),
+            d_s=float(ev.scene.safety_distance),
+            K_p=gains.K_p, K_v=gains.K_v, K_s=gains.K_s, phi_m=gains.barrier_potential(),
+            h=gains.h, K_l=gains.K_l, limit_margin=gains.limit_margin,
+        )  # fmt: skip
+
+    def velocities(
+        self,
+        q: NDArray[np.float64],
+        q_ref: NDArray[np.float64],
+        pose: tuple[NDArray[np.float64], NDArray[np.float64]],
+        linear: NDArray[np.float64],
+        where: tuple[str, float] = ("CompiledLaw", 0.0),
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(dq_task, dq_null)`` [rad/s] at ``q`` towards ``q_ref`` [rad].
+
+        Args:
+            q: ``(nq,)`` the configuration [rad].
+            q_ref: ``(nq,)`` the reference [rad].
+            pose: the hand target now, ``p_d (3,)`` [m] and ``R_d (3, 3)``.
+            linear: ``(3,)`` the path's linear feed-forward ``dr_d`` [m/s].
+            where: the controller's name and the time [s], for the messages.
+
+        Raises:
+            ShapeError: the hand part or a barrier's rows are not finite (as
+                ``Controller.velocities``), or the rows' bounds overflow.
+        """
+        n = q.size
+        dq_task, dq_null = np.empty(n), np.empty(n)
+        status = K.control_law(
+            np.ascontiguousarray(q, dtype=float),
+            np.ascontiguousarray(q_ref, dtype=float),
+            np.ascontiguousarray(linear, dtype=float),
+            np.ascontiguousarray(pose[0], dtype=float),
+            np.ascontiguousarray(pose[1], dtype=float),
+            self.problem,
+            dq_task,
+            dq_null,
+        )
+        if status:
+            raise _law_error(LawStatus(status), where, dq_task)
+        return dq_task, dq_null
+
+
+def _law_error(
+    status: LawStatus, where: tuple[str, float], dq_task: NDArray[np.float64]
+) -> ShapeError:
+    """The error ``Controller.velocities`` raises for the same trouble."""
+    if status & LawStatus.TASK:
+        return task_error(*where, dq_task)
+    bad = [name for bit, name in _SOURCES.items() if status & bit]
+    if bad:
+        return rows_error(*where, bad, dq_task)
+    return ShapeError(f"{where[0]} at t = {where[1]:.3f} s: the barrier rows' bounds overflow")
