@@ -17,7 +17,8 @@ step is the step time of the periods where the previewer did not run, and the
 previewer's rate is ``1 / (delay * period)`` (measured: ``1 / median`` of its runs).
 The control step is the compiled law (``split``) and, for the A/B, the Python law
 (``split_python_law``); each also timed back to back on the run's states (the law
-alone, caches warm, as on a core of its own).
+alone, caches warm, as on a core of its own), and the compiled law's call without
+the path's feed-forward (``law_call_back_to_back_median_s``).
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
@@ -80,6 +81,7 @@ def time_split(scen: Scenario, multi_p95: float, duration: float, law: str) -> d
         "control_step_median_s": float(np.median(control)) if control.size else None,
         "control_step_p95_s": float(np.percentile(control, 95)) if control.size else None,
         "control_step_back_to_back_median_s": back_to_back(scen, ctrl, res["run"]),
+        "law_call_back_to_back_median_s": law_alone(scen, ctrl, res["run"]),
         "previewer_hz": 1.0 / (delay * period),
         "previewer_hz_measured": 1.0 / float(np.median(ctrl.previewer_seconds)),
         "q_ref_age_s": [delay * period, (2 * delay - 1) * period],
@@ -100,6 +102,23 @@ def back_to_back(scen: Scenario, ctrl: SplitPreview, run: Any) -> float:
     for state, q_ref in zip(states, run.q_ref, strict=True):
         t0 = time.perf_counter()
         ctrl.velocities(state, q_ref, period)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def law_alone(scen: Scenario, ctrl: SplitPreview, run: Any) -> float | None:
+    """Median time [s] of the compiled law's call alone on the run's states, back to back.
+
+    The path's feed-forward is computed before the clock starts: the rest of
+    :func:`back_to_back`'s time is the Python around the call. None: the Python law.
+    """
+    if ctrl.law is None:
+        return None
+    period, times = scen.simulation.period, []
+    for t, q, q_ref in zip(run.t, run.q, run.q_ref, strict=True):
+        p_d, R_d, linear = ctrl.feed_forward(float(t), period)
+        t0 = time.perf_counter()
+        ctrl.law.velocities(q, q_ref, (p_d, R_d), linear)
         times.append(time.perf_counter() - t0)
     return float(np.median(times))
 

@@ -34,6 +34,7 @@ def test_controller_benchmark_runs():
     split = result["split"]
     assert split["delay_periods"] >= 1 and split["control_step_median_s"] > 0
     assert split["law"] == "compiled" and split["control_step_back_to_back_median_s"] > 0
+    assert 0 < split["law_call_back_to_back_median_s"] < split["control_step_back_to_back_median_s"]
     assert result["split_python_law"]["control_step_median_s"] > 0
     assert split["previewer_hz"] == 1 / (0.01 * split["delay_periods"])
     # the delay comes from the synchronous step's p95, so the schedule is no faster

@@ -12,8 +12,8 @@ from multipreview.errors import MultipreviewError, ShapeError
 from multipreview.kernels import control as K
 from multipreview.kinematics import Configuration, pinv
 from multipreview.preview import ControlState
-from multipreview.preview.base import least_change, null_speed_scale
-from multipreview.preview.compiled import CompiledLaw, LawStatus
+from multipreview.preview.base import least_change, null_speed_scale, rows_error
+from multipreview.preview.compiled import CompiledLaw, LawStatus, _law_error
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
@@ -65,7 +65,8 @@ def _branches(ctrl, law, state, z, dq):
     H, c = ctrl.speed_rows(P, dq_task)
     A = np.vstack([H, pot.A, lim.A])
     b = np.concatenate([c, pot.full()[1], lim.full()[1]])
-    kept = K.potential_rows(q, P, dq_task, vm, law.problem)[0].shape[0]
+    fr = K.frames_at(q, law.problem)
+    kept = K.potential_rows(q, fr, P, dq_task, vm, law.problem)[0].shape[0]
     G = ctrl.potential_gradient(state)[ctrl.field.evaluator.evaluate(q).potentials[0] < 0]
     slack = G @ (dq_task + dq_null) - pot.rate
     return (
@@ -161,7 +162,9 @@ def test_the_gradient_of_the_links_inside_is_the_python_one():
             compared += int(links.sum())
             rate = -ctrl.gains.K_s * (phi[links] - ctrl.gains.barrier_potential())
             bound = np.abs(want[links]) @ vmax
-            kept = K.potential_rows(q, np.eye(n), np.zeros(n), vmax, law.problem)[0].shape[0]
+            fr = K.frames_at(q, law.problem)
+            rows = K.potential_rows(q, fr, np.eye(n), np.zeros(n), vmax, law.problem)
+            kept = rows[0].shape[0]
             assert kept == int(np.count_nonzero(rate >= -bound))
             near += int(np.count_nonzero((rate < -0.5 * bound) & (rate >= -bound)))
     assert compared > 40 and near > 0, (compared, near)
@@ -189,7 +192,22 @@ def test_a_hand_part_that_is_not_finite_is_a_shape_error():
     p_d, R_d, _ = ctrl.feed_forward(0.0, 0.01)
     with pytest.raises(ShapeError, match="hand part of the joint velocities is not finite"):
         law.velocities(q, q, (p_d, R_d), np.array([np.nan, 0.0, 0.0]), ("X", 0.0))
-    assert int(LawStatus.TASK) == K.LAW_TASK and int(LawStatus.JOINT_LIMIT) == K.LAW_LIMIT
+
+
+def test_rows_that_are_not_finite_are_named_as_the_python_law_names_them():
+    """A projector of NaN: the kernel flags the speed rows, the message is the Python law's."""
+    scen = load_scenario("planar4")
+    ctrl = scen.controller("NoPreview")
+    law = CompiledLaw(ctrl.field, ctrl.gains)
+    q, n = scen.initial_configuration, scen.robot.nq
+    assert not (ctrl.field.evaluator.evaluate(q).potentials < 0).any()  # no potential rows
+    fr, P = K.frames_at(q, law.problem), np.full((n, n), np.nan)
+    _, status = K.barrier_change(q, fr, np.zeros(n), P, np.zeros(n), law.problem)
+    assert LawStatus(status) == LawStatus.SPEED  # the joint-limit rows left out: far from limits
+    got = _law_error(LawStatus(status), ("X", 1.0), np.ones(n))
+    assert str(got) == str(rows_error("X", 1.0, ["speed"], np.ones(n)))
+    both = _law_error(LawStatus.POTENTIAL | LawStatus.JOINT_LIMIT, ("X", 1.0), np.ones(n))
+    assert str(both) == str(rows_error("X", 1.0, ["potential", "joint limit"], np.ones(n)))
 
 
 def test_the_compiled_law_needs_closed_form_distances():

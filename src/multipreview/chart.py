@@ -55,7 +55,7 @@ class IKStatus(IntEnum):
 
 
 _EYE3 = np.eye(3)
-#: ``np.allclose(R R^T, I, atol=1e-9)``'s test, written out (allclose costs 28 us a call)
+#: ``np.allclose(R R^T, I, atol=1e-9)``'s test, written out (allclose is slow on 3 x 3)
 _ORTHO_TOL = 1e-9 + 1e-5 * _EYE3
 
 

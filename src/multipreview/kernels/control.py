@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from multipreview.kernels.amsip import RANK_RTOL
 from multipreview.kernels.chart import chart_scratch, task_residual
 from multipreview.kernels.distance import distance_scratch, link_distances, some_link_distances
 from multipreview.kernels.kinematics import chain_frames, frames_scratch, jacobian_column
@@ -27,11 +28,15 @@ from multipreview.kernels.kinematics import chain_frames, frames_scratch, jacobi
 #: Status bits of :func:`control_law` (= ``multipreview.preview.compiled.LawStatus``).
 LAW_OK, LAW_TASK, LAW_SPEED, LAW_POTENTIAL, LAW_LIMIT, LAW_OVERFLOW = 0, 1, 2, 4, 8, 16
 
-#: As ``multipreview.preview.base.GIVE`` [rad/s].
+#: The least a soft row may give way by, per unit of its missed fraction [rad/s]: a row
+#: that holds at ``x_0`` can still give way to a heavier one, at a high price. The
+#: Python law (``preview.base.soft_change``) takes it from here.
 GIVE = 0.1
 
-#: As ``multipreview.kinematics.RANK_RTOL``.
-RANK_RTOL = 1e-9
+#: The soft rows' weights (``preview.base.Controller.barriers`` takes them from here):
+#: a link going further into ``d_s`` than its barrier allows, a joint likewise, and
+#: the push of either back out below its margin.
+LINK_WEIGHT, JOINT_WEIGHT, PUSH_WEIGHT = 1e3, 1e2, 10.0
 
 
 class LawProblem(NamedTuple):
@@ -222,6 +227,8 @@ def soft_change(H, c, S, sb, w, z):
         return x, status
     k, r = z.size, sb.size
     x0, status = least_change(H, c, z)
+    if status == LAW_OVERFLOW:
+        return x0, status
     if status == 1:
         x0 = np.zeros(k)
     norms = np.maximum(np.sqrt(np.sum(S * S, axis=1)), 1e-300)
@@ -294,14 +301,13 @@ def _pinv(J):
 
 
 @njit(cache=True, error_model="numpy")
-def hand_part(q, linear, p_d, R_d, prob):
+def hand_part(q, linear, p_d, R_d, prob, sc):
     """``(J_n^+ dr_nd, P)``: the hand part [rad/s] and the null-space projector.
 
     ``linear (3,)`` is the path's linear feed-forward [m/s] (``dr_d``), ``p_d, R_d``
-    the hand target.
+    the hand target, ``sc`` a chart scratch: its frames are left at q.
     """
     n, m = q.size, prob.rows.size
-    sc = chart_scratch(n, m)
     r = np.empty(m)
     task_residual(q, prob, p_d, R_d, sc, r)
     Jn = np.empty((m, n))
@@ -324,12 +330,18 @@ def _potential(d, d_s):
 
 
 @njit(cache=True, error_model="numpy")
-def potentials(q, prob):
-    """``(L,)`` link potentials ``phi_i`` at q [rad]."""
-    fr, ds = frames_scratch(q.size), distance_scratch()
-    d = np.empty(prob.n_links)
+def frames_at(q, prob):
+    """The kinematics (:class:`~multipreview.kernels.kinematics.Frames`) at q [rad]."""
+    fr = frames_scratch(q.size)
     chain_frames(q, prob, fr)
-    link_distances(prob, fr.Rw, fr.pw, ds, d)
+    return fr
+
+
+@njit(cache=True, error_model="numpy")
+def potentials(fr, prob):
+    """``(L,)`` link potentials ``phi_i`` of the configuration whose frames are ``fr``."""
+    d = np.empty(prob.n_links)
+    link_distances(prob, fr.Rw, fr.pw, distance_scratch(), d)
     for i in range(d.size):
         d[i] = _potential(d[i], prob.d_s)
     return d
@@ -363,8 +375,10 @@ def potential_gradient(q, links, prob):
 
 
 @njit(cache=True, error_model="numpy")
-def potential_rows(q, P, dq_task, vm, prob):
+def potential_rows(q, fr, P, dq_task, vm, prob):
     """The potential barrier's rows ``(A, rate, hand)``, one per link with ``phi_i < 0``.
+
+    ``fr`` holds the frames at q (:func:`frames_at`; the hand part's, in the law).
 
     A row that every joint speed within ``vm`` [rad/s] meets is left out: under the
     speed rows it cannot bind (``|G_i . dq| <= |G_i| . vm``), so the programme's
@@ -373,7 +387,7 @@ def potential_rows(q, P, dq_task, vm, prob):
     k = prob.red.size
     if prob.K_s == 0.0:
         return np.zeros((0, k)), np.zeros(0), np.zeros(0)
-    phi = potentials(q, prob)
+    phi = potentials(fr, prob)
     inside = np.flatnonzero(phi < 0.0)
     if inside.size == 0:
         return np.zeros((0, k)), np.zeros(0), np.zeros(0)
@@ -420,7 +434,7 @@ def _finite(A, b):
 
 
 @njit(cache=True, error_model="numpy")
-def barrier_change(q, v, P, dq_task, prob):
+def barrier_change(q, fr, v, P, dq_task, prob):
     """``v_z`` changed least under the speed limits and the barriers (``Controller.barriers``).
 
     Returns ``(v_z, status)`` with the :data:`LAW_SPEED`, :data:`LAW_POTENTIAL` and
@@ -430,7 +444,7 @@ def barrier_change(q, v, P, dq_task, prob):
     vm = np.maximum(prob.vmax, np.abs(dq_task))
     Pz = np.ascontiguousarray(P[:, red])
     H, c = np.vstack((Pz, -Pz)), np.concatenate((-vm - dq_task, dq_task - vm))
-    pA, prate, phand = potential_rows(q, P, dq_task, vm, prob)
+    pA, prate, phand = potential_rows(q, fr, P, dq_task, vm, prob)
     lA, lrate, lhand = limit_rows(q, P, dq_task, vm, prob)
     status = 0
     if not _finite(H, c):
@@ -445,7 +459,11 @@ def barrier_change(q, v, P, dq_task, prob):
     hold_p, hold_l = np.minimum(prate, 0.0) - phand, np.minimum(lrate, 0.0) - lhand
     sb = np.concatenate((hold_p, hold_l, prate - phand, lrate - lhand))
     w = np.concatenate(
-        (np.full(prate.size, 1e3), np.full(lrate.size, 1e2), np.full(prate.size + lrate.size, 10.0))
+        (
+            np.full(prate.size, LINK_WEIGHT),
+            np.full(lrate.size, JOINT_WEIGHT),
+            np.full(prate.size + lrate.size, PUSH_WEIGHT),
+        )
     )
     return soft_change(H, c, S, sb, w, np.ascontiguousarray(v[red]))
 
@@ -465,7 +483,8 @@ def control_law(q, q_ref, linear, p_d, R_d, prob, dq_task, dq_null):
         dq_null: ``(n,)`` out: the null-space part [rad/s].
     """
     n = q.size
-    dt, P = hand_part(q, linear, p_d, R_d, prob)
+    sc = chart_scratch(n, prob.rows.size)
+    dt, P = hand_part(q, linear, p_d, R_d, prob, sc)
     dq_task[:] = dt
     if not np.all(np.isfinite(dt)):
         return LAW_TASK
@@ -473,7 +492,7 @@ def control_law(q, q_ref, linear, p_d, R_d, prob, dq_task, dq_null):
     E[prob.red] = 1.0
     v = prob.K_v * E * (q_ref - q)
     v = v * _null_speed_scale(dt, P @ v, prob.vmax)
-    vz, status = barrier_change(q, v, P, dt, prob)
+    vz, status = barrier_change(q, sc.fr, v, P, dt, prob)
     v[prob.red] = vz
     dq_null[:] = P @ v
     return status

@@ -48,6 +48,7 @@ from multipreview.config import check_fields, require
 from multipreview.errors import ShapeError
 from multipreview.field import ChartField
 from multipreview.ga import GAConfig
+from multipreview.kernels.control import GIVE, JOINT_WEIGHT, LINK_WEIGHT, PUSH_WEIGHT
 from multipreview.kinematics import Configuration, TaskSpace, pinv
 from multipreview.path import HandPath
 from multipreview.robot import Robot
@@ -258,8 +259,8 @@ class Controller(ABC):
         ``(r_d(t + dt) - r_d(t)) / dt`` (the tangent when ``dt`` is None): the hand then
         follows a corner of the path, where the tangent jumps, without the lag
         ``|jump| / K_p`` the tangent gives; its angular part is 0. The pose
-        (``(3,)`` [m], ``(3, 3)``) is the path's, unchecked (a
-        :class:`~multipreview.chart.HandTarget` costs 18 us to check).
+        (``(3,)`` [m], ``(3, 3)``) is the path's, unchecked (the control step builds no
+        :class:`~multipreview.chart.HandTarget`: its checks are for what a user gives).
         """
         if dt is not None:
             p_d, ahead = self.path.position(np.array([t, t + dt]))
@@ -341,9 +342,13 @@ class Controller(ABC):
         if bad:
             raise rows_error(self.name, state.t, bad, dq_task)
         soft = [
-            (*pot.hold(), 1e3),
-            (*lim.hold(), 1e2),
-            (np.vstack([pot.A, lim.A]), np.concatenate([pot.full()[1], lim.full()[1]]), 10.0),
+            (*pot.hold(), LINK_WEIGHT),
+            (*lim.hold(), JOINT_WEIGHT),
+            (
+                np.vstack([pot.A, lim.A]),
+                np.concatenate([pot.full()[1], lim.full()[1]]),
+                PUSH_WEIGHT,
+            ),
         ]
         out = v.copy()
         out[red] = soft_change(speed, soft, v[red])
@@ -531,11 +536,6 @@ def soft_change(
     M = np.block([[H, np.zeros((len(c), r))], [S, np.diag(gap / w)]])
     u = least_change(M, np.concatenate([c, b]), np.concatenate([z, np.zeros(r)]))
     return x0 if u is None else u[:k]
-
-
-#: The least a soft row may give way by, per unit of its missed fraction [rad/s]: a row
-#: that holds at ``x_0`` can still give way to a heavier one, at a high price.
-GIVE = 0.1
 
 
 @dataclass(frozen=True)
