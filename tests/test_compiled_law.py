@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -25,41 +27,87 @@ SCENES = {
 }
 
 
-def _states(scen, ctrl, rng, n):
-    """Configurations around the start, a third with a joint 0.02 rad inside a limit.
+def _on_path(scen, ctrl, rng, n, spread, near_limit=0.0):
+    """``(q, t)`` with the hand on the path at a random ``t``: the redundant joints the
+    start's plus noise [rad] (a third of them ``near_limit`` inside a limit when > 0),
+    the others solved by the chart; up to ``n`` of them, none in collision (there the
+    rows' bounds grow with the penetration, and the two solvers agree to 1e-10 of them,
+    not of the velocities; the loop stops before)."""
+    red, q0 = ctrl.field.redundant_index, scen.initial_configuration
+    lo, hi = ctrl.robot.lower[red], ctrl.robot.upper[red]
+    Z = np.clip(q0[red] + rng.normal(0, spread, (n, red.size)), lo, hi)
+    if near_limit > 0:
+        for k in range(0, n, 3):
+            j = rng.integers(red.size)
+            Z[k, j] = lo[j] + near_limit if k % 2 else hi[j] - near_limit
+    times = rng.uniform(0, scen.path.duration, n)
+    for z, t in zip(Z, times, strict=True):
+        sol = ctrl.field.configurations(z[None], scen.path.target(float(t)), q0[None])
+        if sol.converged[0] and ctrl.field.evaluator.evaluate(sol.Q[0]).S[0] >= 0:
+            yield sol.Q[0], float(t)
 
-    Where a link is inside ``d_s``, every other ``q_ref`` lies down the potential's
-    gradient: the attraction drives the links in, so the potential's rows bind.
-    """
-    lo, hi = ctrl.robot.lower, ctrl.robot.upper
-    for k in range(n):
-        q = np.clip(scen.initial_configuration + rng.normal(0, 0.4, lo.size), lo, hi)
-        if k % 3 == 0:
-            j = rng.integers(q.size)
-            q[j] = lo[j] + 0.02 if k % 2 else hi[j] - 0.02
+
+def _states(scen, ctrl, rng, n):
+    """Up to n states with the hand on the path (so the null space has room: off the path,
+    the hand part alone saturates the speed limits), a third with a redundant joint
+    0.02 rad inside a limit. Where a link is inside ``d_s``, every other ``q_ref`` lies
+    down the potential's gradient: the attraction drives the links in."""
+    for k, (q, t) in enumerate(_on_path(scen, ctrl, rng, n, 0.6, 0.02)):
         q_ref = q + rng.normal(0, 0.5, q.size)
-        t = float(rng.uniform(0, scen.path.duration))
         phi = ctrl.field.evaluator.evaluate(q).potentials[0]
         if k % 2 and (phi < 0).any():
-            g = ctrl.potential_gradient(ControlState(t, Configuration(ctrl.robot, q)))
-            down = -g[phi < 0].sum(axis=0)
-            q_ref = q + 2.0 * down / max(np.linalg.norm(down), 1e-12)
+            q_ref = _down(ctrl, q, t, phi, 2.0)
         yield q, q_ref, t
 
 
-def _branches(ctrl, law, state, z, dq):
+def _down(ctrl, q, t, phi, step):
+    """``q`` moved ``step`` [rad] down the potential of the links inside ``d_s``."""
+    g = ctrl.potential_gradient(ControlState(t, Configuration(ctrl.robot, q)))
+    down = -g[phi < 0].sum(axis=0)
+    return q + step * down / max(np.linalg.norm(down), 1e-12)
+
+
+def _deep_states(scen, ctrl, rng, count):
+    """Up to ``count`` states on the path with a link deep inside ``d_s`` (Phi in
+    [-900, -200], no collision), pulled 0.3 rad further in: the barrier's rate at work."""
+    found = 0
+    for q, t in _on_path(scen, ctrl, rng, 600, 1.5):
+        phi = ctrl.field.evaluator.evaluate(q).potentials[0]
+        if -900 < phi.min() < -200 and found < count:
+            found += 1
+            yield q, _down(ctrl, q, t, phi, 0.3), t
+
+
+def _limit_states(scen, ctrl, rng, n):
+    """States on the path with a redundant joint 0.01 rad inside a limit and ``q_ref``
+    1 rad beyond it: the attraction against the joint's barrier, where rows conflict."""
+    red, lo, hi = ctrl.field.redundant_index, ctrl.robot.lower, ctrl.robot.upper
+    for q, t in _on_path(scen, ctrl, rng, n, 0.6, 0.01):
+        gaps = np.minimum(q - lo, hi - q)[red]
+        j = red[int(np.argmin(gaps))]
+        if gaps.min() < 0.05:
+            q_ref = q.copy()
+            q_ref[j] += -1.0 if q[j] - lo[j] < hi[j] - q[j] else 1.0
+            yield q, q_ref, t
+
+
+def _branches(ctrl, stiffer, law, state, q_ref, dq):
     """Which parts of the Python law this state uses, and whether the kernel pruned rows.
 
     Args:
+        stiffer: the same controller with ``K_s`` 1 % higher.
         dq: the Python law's ``(dq_task, dq_null)``.
 
     Returns:
         (potential rows, joint-limit rows that can bind, the soft programme, pruned,
-        a potential row binding: the link's potential falls at its barrier's rate).
+        the potential barrier's rate shapes the result: it moves with ``K_s``).
     """
-    q, (dq_task, dq_null) = np.asarray(state.conf.q), dq
+    q, (dq_task, _) = np.asarray(state.conf.q), dq
     Jn = ctrl.task.select(state.conf.frame_jacobian(ctrl.robot.hand))
     P = np.eye(q.size) - pinv(Jn) @ Jn
+    v = ctrl.gains.K_v * ctrl.E * (q_ref - q)
+    v = v * null_speed_scale(dq_task, P @ v, ctrl.robot.velocity_limit)
+    z = v[ctrl.field.redundant_index]
     pot, lim = ctrl.safety_rows(state, P, dq_task), ctrl.joint_limit_rows(state, P, dq_task)
     vm = np.maximum(ctrl.robot.velocity_limit, np.abs(dq_task))
     H, c = ctrl.speed_rows(P, dq_task)
@@ -67,41 +115,50 @@ def _branches(ctrl, law, state, z, dq):
     b = np.concatenate([c, pot.full()[1], lim.full()[1]])
     fr = K.frames_at(q, law.problem)
     kept = K.potential_rows(q, fr, P, dq_task, vm, law.problem)[0].shape[0]
-    G = ctrl.potential_gradient(state)[ctrl.field.evaluator.evaluate(q).potentials[0] < 0]
-    slack = G @ (dq_task + dq_null) - pot.rate
+    moved = stiffer.velocities(state, q_ref, 0.01)[1] - dq[1]
     return (
         pot.A.shape[0] > 0,
         bool(np.any(lim.rate >= -vm)),
         least_change(A, b, z) is None,
         kept < pot.A.shape[0],
-        bool(np.any(slack < 1e-6 * (1.0 + np.abs(pot.rate)))),
+        bool(np.max(np.abs(moved)) > 1e-6),
     )
 
 
-@pytest.mark.parametrize("name", sorted(SCENES))
-def test_the_compiled_law_gives_the_python_laws_velocities(name):
-    """On 150 states per robot, links inside d_s, joints at their limits, rows in conflict."""
-    scen = load_scenario(SCENES[name])
-    ctrl = scen.controller("NoPreview")
-    law = CompiledLaw(ctrl.field, ctrl.gains)
-    rng = np.random.default_rng(7)
-    seen = dict.fromkeys(("potential", "limit", "soft", "pruned", "binding"), 0)
-    vmax = ctrl.robot.velocity_limit
-    for q, q_ref, t in _states(scen, ctrl, rng, 150):
-        state = ControlState(t, Configuration(ctrl.robot, q))
-        want = ctrl.velocities(state, q_ref, 0.01)
-        p_d, R_d, linear = ctrl.feed_forward(t, 0.01)
-        got = law.velocities(q, q_ref, (p_d, R_d), linear)
-        scale = 1.0 + np.max(np.abs(want[1]))
-        assert np.max(np.abs(got[0] - want[0])) <= 1e-9 * (1.0 + np.max(np.abs(want[0])))
-        assert np.max(np.abs(got[1] - want[1])) <= 1e-6 * scale, (q, q_ref, t)
-        v = ctrl.gains.K_v * ctrl.E * (q_ref - q)
-        Jn = ctrl.task.select(state.conf.frame_jacobian(ctrl.robot.hand))
-        v = v * null_speed_scale(want[0], (np.eye(q.size) - pinv(Jn) @ Jn) @ v, vmax)
-        z = v[ctrl.field.redundant_index]
-        for key, hit in zip(seen, _branches(ctrl, law, state, z, want), strict=True):
-            seen[key] += hit
+def test_the_compiled_law_gives_the_python_laws_velocities():
+    """On the three robots, states with the hand on the path (300 tries each, around the
+    start), up to 40 with a link deep inside d_s, and the attraction driving a joint
+    into its limit (300 tries): links inside, joints at their limits, rows in conflict,
+    the barrier's rate at work; every branch is seen."""
+    seen = dict.fromkeys(("potential", "limit", "soft", "pruned", "rate"), 0)
+    for name in sorted(SCENES):
+        scen = load_scenario(SCENES[name])
+        ctrl, stiffer = scen.controller("NoPreview"), scen.controller("NoPreview")
+        stiffer.gains = dataclasses.replace(ctrl.gains, K_s=1.01 * ctrl.gains.K_s)
+        law = CompiledLaw(ctrl.field, ctrl.gains)
+        rng = np.random.default_rng(7)
+        states = itertools.chain(
+            _states(scen, ctrl, rng, 300),
+            _deep_states(scen, ctrl, rng, 40),
+            _limit_states(scen, ctrl, rng, 300),
+        )
+        for q, q_ref, t in states:
+            want = _compare(ctrl, law, q, q_ref, t)
+            state = ControlState(t, Configuration(ctrl.robot, q))
+            hits = _branches(ctrl, stiffer, law, state, q_ref, want)
+            for key, hit in zip(seen, hits, strict=True):
+                seen[key] += hit
     assert min(seen.values()) > 0, seen  # every branch of the law was compared
+
+
+def _compare(ctrl, law, q, q_ref, t):
+    """Assert the compiled law's velocities are the Python law's; return the latter."""
+    want = ctrl.velocities(ControlState(t, Configuration(ctrl.robot, q)), q_ref, 0.01)
+    p_d, R_d, linear = ctrl.feed_forward(t, 0.01)
+    got = law.velocities(q, q_ref, (p_d, R_d), linear)
+    assert np.max(np.abs(got[0] - want[0])) <= 1e-9 * (1.0 + np.max(np.abs(want[0])))
+    assert np.max(np.abs(got[1] - want[1])) <= 1e-6 * (1.0 + np.max(np.abs(want[1]))), (q, t)
+    return want
 
 
 def test_nnls_is_scipys():

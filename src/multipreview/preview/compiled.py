@@ -22,7 +22,6 @@ from multipreview.errors import MultipreviewError, ShapeError
 from multipreview.evaluator.fast import FastEvaluator
 from multipreview.field import ChartField
 from multipreview.kernels import control as K
-from multipreview.kernels.model import model_arrays
 from multipreview.preview.base import Gains, rows_error, task_error
 
 
@@ -53,7 +52,7 @@ class CompiledLaw:
     """
 
     def __init__(self, field: ChartField, gains: Gains) -> None:
-        """Read the chain, the capsules, the obstacles and the gains into the kernel's arrays.
+        """The field's chart problem, the evaluator's, and the gains, for the kernel.
 
         Args:
             field: the chart field (robot, task, redundant joints); its evaluator must
@@ -76,18 +75,11 @@ class CompiledLaw:
                 f"{ev.shapes[a].name!r} against obstacle {ev.scene.shapes[b].name!r} "
                 f"is left to Coal ({len(ev.coal_pairs)} such pairs): use the Python law"
             )
-        chain, prob, robot = model_arrays(field.robot), ev.problem, field.robot
         self.problem = K.LawProblem(
-            *chain,
-            rows=prob.rows,
-            red=np.asarray(field.redundant_index, dtype=np.int64),
-            cap_joint=prob.cap_joint, cap_a=prob.cap_a, cap_b=prob.cap_b, cap_r=prob.cap_r,
-            cap_link=prob.cap_link, obs_kind=prob.obs_kind, obs_R=prob.obs_R,
-            obs_p=prob.obs_p, obs_param=prob.obs_param,
+            chart=field.fast.problem,
+            ev=ev.problem,
             n_links=int(ev.n_links),
-            lower=np.asarray(robot.lower, dtype=float),
-            upper=np.asarray(robot.upper, dtype=float),
-            vmax=np.asarray(robot.velocity_limit, dtype=float),
+            vmax=np.ascontiguousarray(field.robot.velocity_limit, dtype=float),
             d_s=float(ev.scene.safety_distance),
             K_p=gains.K_p, K_v=gains.K_v, K_s=gains.K_s, phi_m=gains.barrier_potential(),
             h=gains.h, K_l=gains.K_l, limit_margin=gains.limit_margin,
