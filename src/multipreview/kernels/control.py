@@ -20,8 +20,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from multipreview.kernels.amsip import RANK_RTOL, AmsipProblem
-from multipreview.kernels.chart import ChartProblem, chart_scratch, task_residual
+from multipreview.kernels.amsip import RANK_RTOL
+from multipreview.kernels.chart import chart_scratch, task_residual
 from multipreview.kernels.distance import distance_scratch, link_distances, some_link_distances
 from multipreview.kernels.kinematics import chain_frames, frames_scratch, jacobian_column
 
@@ -40,23 +40,49 @@ LINK_WEIGHT, JOINT_WEIGHT, PUSH_WEIGHT = 1e3, 1e2, 10.0
 
 
 class LawProblem(NamedTuple):
-    """The control law's fixed inputs: the chart's and the evaluator's problems, and the gains.
+    """The control law's fixed inputs (flat, like the other problems).
+
+    Flat, not the field's ``ChartProblem`` and the evaluator's ``AmsipProblem`` nested:
+    numba unboxes every field of a nested problem at each call, and those carry
+    fields the law does not read; ``bench_controller.py``'s ``law_call`` time rose
+    with them (tried on 2026-12-14). The fields are read from those problems
+    (:class:`~multipreview.preview.compiled.CompiledLaw`), so their values have one
+    source.
 
     Attributes:
-        chart: the chain, the redundant joints, the limits and the task rows
-            (:class:`~multipreview.kernels.chart.ChartProblem`, the field's own).
-        ev: the link capsules and the obstacles
-            (:class:`~multipreview.kernels.amsip.AmsipProblem`, the evaluator's own).
+        R_par, p_par, axis, prismatic, tip_local, hand_rotation: the chain
+            (:class:`~multipreview.kernels.model.ModelArrays`).
+        rows: ``(m,)`` task rows of the 6-row hand Jacobian.
+        red: ``(k,)`` indices of the redundant joints.
+        cap_joint, cap_a, cap_b, cap_r, cap_link, obs_kind, obs_R, obs_p, obs_param:
+            link capsules and obstacles (:class:`~multipreview.kernels.amsip.AmsipProblem`).
         n_links: L, the links with a distance.
-        vmax: ``(n,)`` the speed limits [rad/s].
+        lower, upper, vmax: ``(n,)`` joint limits [rad] and speed limits [rad/s].
         d_s: the safety distance [m].
         K_p, K_v, K_s, phi_m, h, K_l, limit_margin: the gains
             (:class:`~multipreview.preview.base.Gains`; ``phi_m`` its barrier potential).
     """
 
-    chart: ChartProblem
-    ev: AmsipProblem
+    R_par: NDArray[np.float64]
+    p_par: NDArray[np.float64]
+    axis: NDArray[np.float64]
+    prismatic: NDArray[np.bool_]
+    tip_local: NDArray[np.float64]
+    hand_rotation: NDArray[np.float64]
+    rows: NDArray[np.int64]
+    red: NDArray[np.int64]
+    cap_joint: NDArray[np.int64]
+    cap_a: NDArray[np.float64]
+    cap_b: NDArray[np.float64]
+    cap_r: NDArray[np.float64]
+    cap_link: NDArray[np.int64]
+    obs_kind: NDArray[np.int64]
+    obs_R: NDArray[np.float64]
+    obs_p: NDArray[np.float64]
+    obs_param: NDArray[np.float64]
     n_links: int
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
     vmax: NDArray[np.float64]
     d_s: float
     K_p: float
@@ -288,17 +314,17 @@ def hand_part(q, linear, p_d, R_d, prob, sc):
     ``linear (3,)`` is the path's linear feed-forward [m/s] (``dr_d``), ``p_d, R_d``
     the hand target, ``sc`` a chart scratch: its frames are left at q.
     """
-    n, m = q.size, prob.chart.rows.size
+    n, m = q.size, prob.rows.size
     r = np.empty(m)
-    task_residual(q, prob.chart, p_d, R_d, sc, r)
+    task_residual(q, prob, p_d, R_d, sc, r)
     Jn = np.empty((m, n))
     for j in range(n):
-        jacobian_column(sc.fr.tips, sc.fr.pw, sc.fr.aw, prob.chart.prismatic, n - 1, j, sc.col)
+        jacobian_column(sc.fr.tips, sc.fr.pw, sc.fr.aw, prob.prismatic, n - 1, j, sc.col)
         for a in range(m):
-            Jn[a, j] = sc.col[prob.chart.rows[a]]
+            Jn[a, j] = sc.col[prob.rows[a]]
     Jp = _pinv(Jn)
     for a in range(m):  # dr_nd = dr_d + K_p (r_d - r), dr_d's angular rows 0
-        r[a] = (linear[prob.chart.rows[a]] if prob.chart.rows[a] < 3 else 0.0) - prob.K_p * r[a]
+        r[a] = (linear[prob.rows[a]] if prob.rows[a] < 3 else 0.0) - prob.K_p * r[a]
     return Jp @ r, np.eye(n) - Jp @ Jn
 
 
@@ -314,7 +340,7 @@ def _potential(d, d_s):
 def frames_at(q, prob):
     """The kinematics (:class:`~multipreview.kernels.kinematics.Frames`) at q [rad]."""
     fr = frames_scratch(q.size)
-    chain_frames(q, prob.chart, fr)
+    chain_frames(q, prob, fr)
     return fr
 
 
@@ -322,7 +348,7 @@ def frames_at(q, prob):
 def potentials(fr, prob):
     """``(L,)`` link potentials ``phi_i`` of the configuration whose frames are ``fr``."""
     d = np.empty(prob.n_links)
-    link_distances(prob.ev, fr.Rw, fr.pw, distance_scratch(), d)
+    link_distances(prob, fr.Rw, fr.pw, distance_scratch(), d)
     for i in range(d.size):
         d[i] = _potential(d[i], prob.d_s)
     return d
@@ -338,16 +364,16 @@ def potential_gradient(q, links, prob):
     n, L = q.size, prob.n_links
     fr, ds = frames_scratch(n), distance_scratch()
     last = 0
-    for cc in range(prob.ev.cap_joint.size):
-        if links[prob.ev.cap_link[cc]]:
-            last = max(last, prob.ev.cap_joint[cc])
+    for cc in range(prob.cap_joint.size):
+        if links[prob.cap_link[cc]]:
+            last = max(last, prob.cap_joint[cc])
     G = np.zeros((L, n))
     d, x = np.empty(L), q.copy()
     for j in range(min(n, last)):
         for sign in (1.0, -1.0):
             x[j] = q[j] + sign * prob.h
-            chain_frames(x, prob.chart, fr)
-            some_link_distances(prob.ev, fr.Rw, fr.pw, ds, links, d)
+            chain_frames(x, prob, fr)
+            some_link_distances(prob, fr.Rw, fr.pw, ds, links, d)
             for i in range(L):
                 if links[i]:
                     G[i, j] += sign * _potential(d[i], prob.d_s)
@@ -365,7 +391,7 @@ def potential_rows(q, fr, P, dq_task, vm, prob):
     speed rows it cannot bind (``|G_i . dq| <= |G_i| . vm``), so the programme's
     solution is the same.
     """
-    k = prob.chart.red.size
+    k = prob.red.size
     if prob.K_s == 0.0:
         return np.zeros((0, k)), np.zeros(0), np.zeros(0)
     phi = potentials(fr, prob)
@@ -376,7 +402,7 @@ def potential_rows(q, fr, P, dq_task, vm, prob):
     rate = -prob.K_s * (phi[inside] - prob.phi_m)
     keep = np.flatnonzero(rate >= -(np.abs(G) @ vm))  # else the speed limits imply the row
     G = np.ascontiguousarray(G[keep])
-    A = np.ascontiguousarray((G @ P)[:, prob.chart.red])
+    A = np.ascontiguousarray((G @ P)[:, prob.red])
     return A, rate[keep], G @ dq_task
 
 
@@ -388,13 +414,13 @@ def limit_rows(q, P, dq_task, vm, prob):
     ``s_j dq_j >= rate_j`` with ``rate_j < -vm_j`` is implied by its speed rows
     ``|dq_j| <= vm_j`` and left out (the same solution).
     """
-    k = prob.chart.red.size
+    k = prob.red.size
     if prob.K_l == 0.0:
         return np.zeros((0, k)), np.zeros(0), np.zeros(0)
-    sign = np.where(q - prob.chart.lower <= prob.chart.upper - q, 1.0, -1.0)
-    rate = -prob.K_l * (np.minimum(q - prob.chart.lower, prob.chart.upper - q) - prob.limit_margin)
+    sign = np.where(q - prob.lower <= prob.upper - q, 1.0, -1.0)
+    rate = -prob.K_l * (np.minimum(q - prob.lower, prob.upper - q) - prob.limit_margin)
     keep = np.flatnonzero(rate >= -vm)  # else joint j's speed rows imply its row
-    A = np.ascontiguousarray((sign.reshape(-1, 1) * P[:, prob.chart.red])[keep])
+    A = np.ascontiguousarray((sign.reshape(-1, 1) * P[:, prob.red])[keep])
     return A, rate[keep], (sign * dq_task)[keep]
 
 
@@ -421,7 +447,7 @@ def barrier_change(q, fr, v, P, dq_task, prob):
     Returns ``(v_z, status)`` with the :data:`LAW_SPEED`, :data:`LAW_POTENTIAL` and
     :data:`LAW_LIMIT` bits of the sources whose rows are not finite.
     """
-    red = prob.chart.red
+    red = prob.red
     vm = np.maximum(prob.vmax, np.abs(dq_task))
     Pz = np.ascontiguousarray(P[:, red])
     H, c = np.vstack((Pz, -Pz)), np.concatenate((-vm - dq_task, dq_task - vm))
@@ -464,16 +490,16 @@ def control_law(q, q_ref, linear, p_d, R_d, prob, dq_task, dq_null):
         dq_null: ``(n,)`` out: the null-space part [rad/s].
     """
     n = q.size
-    sc = chart_scratch(n, prob.chart.rows.size)
+    sc = chart_scratch(n, prob.rows.size)
     dt, P = hand_part(q, linear, p_d, R_d, prob, sc)
     dq_task[:] = dt
     if not np.all(np.isfinite(dt)):
         return LAW_TASK
     E = np.zeros(n)
-    E[prob.chart.red] = 1.0
+    E[prob.red] = 1.0
     v = prob.K_v * E * (q_ref - q)
     v = v * _null_speed_scale(dt, P @ v, prob.vmax)
     vz, status = barrier_change(q, sc.fr, v, P, dt, prob)
-    v[prob.chart.red] = vz
+    v[prob.red] = vz
     dq_null[:] = P @ v
     return status

@@ -52,7 +52,7 @@ class CompiledLaw:
     """
 
     def __init__(self, field: ChartField, gains: Gains) -> None:
-        """The field's chart problem, the evaluator's, and the gains, for the kernel.
+        """The kernel's inputs: the field's chart problem's, the evaluator's, and the gains.
 
         Args:
             field: the chart field (robot, task, redundant joints); its evaluator must
@@ -75,11 +75,13 @@ class CompiledLaw:
                 f"{ev.shapes[a].name!r} against obstacle {ev.scene.shapes[b].name!r} "
                 f"is left to Coal ({len(ev.coal_pairs)} such pairs): use the Python law"
             )
+        chart, robot = field.fast.problem, field.robot
+        fields = K.LawProblem._fields
         self.problem = K.LawProblem(
-            chart=field.fast.problem,
-            ev=ev.problem,
+            **{f: getattr(chart, f) for f in fields if f in chart._fields},  # chain, joints
+            **{f: getattr(ev.problem, f) for f in fields if f.startswith(("cap_", "obs_"))},
             n_links=int(ev.n_links),
-            vmax=np.ascontiguousarray(field.robot.velocity_limit, dtype=float),
+            vmax=np.ascontiguousarray(robot.velocity_limit, dtype=float),
             d_s=float(ev.scene.safety_distance),
             K_p=gains.K_p, K_v=gains.K_v, K_s=gains.K_s, phi_m=gains.barrier_potential(),
             h=gains.h, K_l=gains.K_l, limit_margin=gains.limit_margin,
