@@ -143,6 +143,29 @@ def test_hand_target_validation():
         HandTarget([0, np.nan, 0])
 
 
+def test_hand_target_accepts_exactly_what_allclose_calls_a_rotation():
+    """The written-out check against ``np.allclose(R R^T, I, atol=1e-9)`` and det > 0,
+    on rotations perturbed by 1e-12 .. 1e-4 (both sides of the tolerance) and reflections."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(9)
+    verdicts = set()
+    for scale in (1e-12, 1e-10, 3e-10, 1e-9, 3e-9, 1e-8, 1e-6, 1e-4):
+        for _ in range(40):
+            R = pin.exp3(rng.normal(size=3)) + scale * rng.normal(size=(3, 3))
+            if rng.random() < 0.2:
+                R = -R  # a reflection
+            want = np.allclose(R @ R.T, np.eye(3), atol=1e-9) and np.linalg.det(R) >= 0
+            try:
+                HandTarget([0, 0, 0], R)
+                got = True
+            except ShapeError:
+                got = False
+            assert got == want, (scale, R)
+            verdicts.add(want)
+    assert verdicts == {True, False}
+
+
 def test_paper_reach_margin():
     """The README's numbers: 68-83 % of reach with our base, 80-97 % with x = -0.3 m."""
     T = np.linspace(0, 18, 181)
