@@ -2,9 +2,10 @@
 
 Runs MultiPreview (or ``--controller``, a variant name) in closed loop on a scenario
 after a warm-up run, with ``cProfile`` on inside each ``step`` only (not the reset),
-and splits the steps' time into: the hill-valley tests of the peaks, the rest of the
-peaks, the GAs' step without its peaks (re-evaluation of the living population and
-the generations), the own-basin climbs, the transition checks (sequence selection,
+and splits the steps' time into: the peaks with their hill-valley tests (one kernel
+call per GA on the compiled path, so cProfile cannot split them), the GAs' step
+without its peaks (re-evaluation of the living population and the generations), the
+own-basin climbs, the transition checks (sequence selection,
 waypoints and the blend's check), the control law's barrier programme and the rest.
 cProfile's overhead inflates the Python-heavy parts.
 
@@ -24,7 +25,6 @@ from multipreview.simulation import SimulationConfig, simulate
 
 #: part -> (file suffix, function name) whose cumulative time it is
 PARTS = {
-    "hill-valley tests": ("ga/base.py", "_hill_tests"),
     "peaks (all)": ("ga/base.py", "peaks"),
     "GA step": ("ga/base.py", "step"),
     "own-basin climbs": ("preview/multi_preview.py", "_own_basin"),
@@ -66,8 +66,7 @@ def main() -> None:
     t = {k: cumulative(stats, *v) for k, v in PARTS.items()}
     total = t["step (all)"]
     split = {
-        "hill-valley tests": t["hill-valley tests"],
-        "rest of the peaks": t["peaks (all)"] - t["hill-valley tests"],
+        "peaks with their hill-valley tests": t["peaks (all)"],
         "GA re-evaluation + generations": t["GA step"] - t["peaks (all)"],
         "own-basin climbs": t["own-basin climbs"],
         "transition checks": t["transition checks"],

@@ -1,8 +1,14 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import settings
 
 from multipreview import Robot, load_robot
+
+# the same examples on every run (the guide: the same seed gives the same run); a
+# failing example is then one anyone can rerun, not a flake of one CI machine
+settings.register_profile("multipreview", derandomize=True)
+settings.load_profile("multipreview")
 
 
 @pytest.fixture(scope="session")

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from helpers import EXACT_TOL, assert_close
@@ -197,11 +197,12 @@ def test_segment_box_against_brute_force(p, half):
     brute = sdf.min()
     got = K.segment_box_sdf(a, b, h, np.empty(8))
     step = np.linalg.norm(b - a) / 20000
-    assert brute - step <= got <= brute + 1e-12  # exact: never above the sampled minimum
+    assert brute - step - 1e-12 <= got <= brute + 1e-12  # never above the sampled minimum
 
 
 @settings(max_examples=200, deadline=None)
 @given(p=seg, r=st.floats(0.02, 0.5), hl=st.floats(0.02, 0.6))
+@example(p=[0.0, 1.0, 1.0, 0.0, 1.0, 1.0], r=0.125, hl=0.02)  # found by a random run
 def test_segment_cylinder_against_brute_force(p, r, hl):
     a, b = np.array(p[:3]), np.array(p[3:])
     t = np.linspace(0, 1, 20001)[:, None]
@@ -213,7 +214,9 @@ def test_segment_cylinder_against_brute_force(p, r, hl):
     brute = sdf.min()
     got = K.segment_cylinder_sdf(a, b, r, hl)
     step = np.linalg.norm(b - a) / 20000
-    assert brute - step <= got <= brute + 1e-12
+    # 1e-12 below too: a point segment's distance, summed in another order, can be an
+    # ulp lower than the sampled one (a = b = (0, 1, 1), r = 0.125, hl = 0.02 was)
+    assert brute - step - 1e-12 <= got <= brute + 1e-12
 
 
 @settings(max_examples=200, deadline=None)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -40,7 +42,8 @@ def test_fused_generations_equal_python(setup, seed):
         for ga in (fast, slow):
             ga.step(target, generations=3)
         _same_population(fast, slow)
-        assert fast.evaluations == slow.evaluations
+        # the step's peaks: the compiled loop solves only the hill tests it reads
+        assert fast.evaluations <= slow.evaluations
         assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
 
 
@@ -96,12 +99,78 @@ def test_batched_hill_tests_give_the_sequential_peaks(setup, fused):
                 assert np.array_equal(a.z, b.z) and np.array_equal(a.q, b.q) and a.S == b.S
 
 
+def _peaks_and_rows(ga, max_peaks, merge=True):
+    before = ga.evaluations
+    got = ga.peaks(max_peaks, merge=merge)
+    return got, ga.evaluations - before
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_compiled_peaks_equal_the_python_loop(setup, seed):
+    """One kernel call gives the Python loop's peaks, solving no more rows (often fewer)."""
+    scen, field = setup
+    fast, slow = _pair(field, seed=seed)
+    fewer = tests = 0
+    for t in (0.0, 0.5, 1.0, 2.0):
+        for ga in (fast, slow):
+            ga.step(scen.path.target(t), generations=4)
+        _same_population(fast, slow)
+        for max_peaks, merge in ((8, True), (3, True), (8, False)):
+            (a, ra), (b, rb) = (
+                _peaks_and_rows(fast, max_peaks, merge),
+                _peaks_and_rows(slow, max_peaks, merge),
+            )
+            assert len(a) == len(b) and ra <= rb
+            for x, y in zip(a, b, strict=True):
+                assert np.array_equal(x.z, y.z) and np.array_equal(x.q, y.q) and x.S == y.S
+            fewer += ra < rb
+            tests += rb > 0
+    assert tests >= 4 and fewer >= 1  # the hill tests decided something, and lazily
+
+
+def test_compiled_hill_test_is_the_python_one_at_its_boundary(setup):
+    """The kernel's verdict is ``all(S >= S_j)`` over the 3 points: ties are one hill."""
+    from multipreview.ga import fused
+    from multipreview.kernels import field as kf
+    from multipreview.kernels import peaks as kp
+
+    scen, field = setup
+    ga = GeneticAlgorithm(field, GAConfig(seed=3))
+    target = scen.path.target(0.0)
+    ga.step(target, generations=3)
+    P = ga.population
+    rp = fused.row_problem(ga, target)
+    n, k = P.Q.shape[1], P.Z.shape[1]
+    sc = kf.row_scratch(n, rp.chart.rows.shape[0], rp.amsip.rows.shape[0])
+    frac = np.array(kp.FRACTIONS)[:, None]
+    live = np.flatnonzero(np.isfinite(P.S))[:5]
+    for i, j in itertools.combinations(live, 2):
+        _, S = ga._solve_S(P.Z[j] + frac * (P.Z[i] - P.Z[j]), P.Q[j], target)
+        low = float(S.min())
+        for S_j in (low, np.nextafter(low, np.inf), np.nextafter(low, -np.inf), -np.inf):
+            hill, _, flag = kp.same_hill(
+                P.Z[i], P.Z[j], P.Q[j], S_j, rp, sc, np.empty(k), np.empty(n)
+            )
+            assert not flag and hill == bool(np.all(S >= S_j)), (i, j, S_j)
+
+
+def test_compiled_peaks_take_the_python_loop_with_a_hill_cache(setup, monkeypatch):
+    from multipreview.ga import fused
+
+    scen, field = setup
+    ga = GeneticAlgorithm(field, GAConfig(seed=1, hill_cache=5))
+    called = []
+    monkeypatch.setattr(fused, "peaks", lambda *a: called.append(a))
+    ga.step(scen.path.target(0.0), generations=2)
+    assert ga.fused and not called and ga.peaks()
+
+
 def test_solve_with_polish_equals_python(setup):
     scen, field = setup
     fast, slow = _pair(field, seed=4)
     a = fast.solve(scen.path.target(0.0), max_generations=15)
     b = slow.solve(scen.path.target(0.0), max_generations=15)
-    assert len(a.peaks) == len(b.peaks) and a.evaluations == b.evaluations
+    assert len(a.peaks) == len(b.peaks) and a.evaluations <= b.evaluations
     for x, y in zip(a.peaks, b.peaks, strict=True):
         assert np.array_equal(x.z, y.z) and x.S == y.S
 

@@ -12,6 +12,7 @@ optima, best first.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -158,6 +159,24 @@ class GAResult(NamedTuple):
     def best(self) -> Peak | None:
         """The best peak, or None."""
         return self.peaks[0] if self.peaks else None
+
+
+class Candidates(NamedTuple):
+    """Candidate peaks, best first (the clearing winners, maybe climbed).
+
+    Attributes:
+        Z: ``(W, k)`` genes [rad].
+        Q: ``(W, nq)`` configurations [rad].
+        S: ``(W,)`` their S, non-increasing.
+    """
+
+    Z: NDArray[np.float64]
+    Q: NDArray[np.float64]
+    S: NDArray[np.float64]
+
+    def peak(self, i: int) -> Peak:
+        """Candidate i as a :class:`Peak` (its own copies of the arrays)."""
+        return Peak(self.Z[i].copy(), self.Q[i].copy(), float(self.S[i]))
 
 
 class Population(NamedTuple):
@@ -390,10 +409,13 @@ class GeneticAlgorithm:
         The clearing winners, less those on a better peak's hill: by the hill-valley
         test (Ursem 1999), a winner is dropped when S at 3 points on the segment to a
         better accepted peak nearby (within 3 niche radii) never falls below its own.
-        Candidates are taken best first against the peaks accepted so far; when a
-        candidate needs a test, the tests of it and of every later candidate against
-        the peaks accepted so far are evaluated in one field call (a field call per
-        accepted peak that has a later candidate nearby, not one per test).
+        Candidates are taken best first against the peaks accepted so far. On the
+        compiled path (:attr:`fused`, no ``hill_cache``) the whole loop is one kernel
+        call (:mod:`multipreview.kernels.peaks`) that evaluates each test when it is
+        read. Otherwise, when a candidate needs a test, the tests of it and of every
+        later candidate against the peaks accepted so far are evaluated in one field
+        call (a field call per accepted peak that has a later candidate nearby, not
+        one per test). The peaks are the same; the compiled path solves fewer rows.
 
         Args:
             max_peaks: at most this many.
@@ -405,14 +427,32 @@ class GeneticAlgorithm:
                 Without it, points on the slopes of one peak crowd the list (a preview
                 controller then misses the reachable peaks further down).
         """
-        P = self.population
-        if P is None or self._target is None:
+        P, target = self.population, self._target
+        if P is None or target is None:
             return []
+        cands = self._candidates(P, target, polish)
+        accepted: Sequence[int] | None = None
+        if self.fused and not self.config.hill_cache:
+            accepted = fused.peaks(self, cands, target, max_peaks, merge)
+        if accepted is None:
+            accepted = self._accept(cands, max_peaks, merge)
+        return [cands.peak(int(i)) for i in accepted]
+
+    def _candidates(self, P: Population, target: HandTarget, polish: bool) -> Candidates:
+        """The clearing winners (climbed with ``polish``), best first (a stable sort)."""
         winners = np.flatnonzero(self._winner_mask())
-        cands = [Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i])) for i in winners]
+        Z, Q, S = P.Z[winners], P.Q[winners], P.S[winners]
         if polish:
-            cands = [self._climb(p, self._target) for p in cands]
-        cands.sort(key=lambda p: -p.S)
+            climbed = [self._climb(Peak(Z[i], Q[i], float(S[i])), target) for i in range(S.size)]
+            Z = np.array([p.z for p in climbed]).reshape(Z.shape)
+            Q = np.array([p.q for p in climbed]).reshape(Q.shape)
+            S = np.array([p.S for p in climbed], dtype=float)
+        order = np.argsort(-S, kind="stable")
+        return Candidates(Z[order], Q[order], S[order])
+
+    def _accept(self, C: Candidates, max_peaks: int, merge: bool) -> list[int]:
+        """The acceptance loop in Python (hill-valley tests batched, verdicts cached)."""
+        cands = [C.peak(i) for i in range(C.S.size)]
         accepted: list[int] = []
         hill: dict[tuple[int, int], bool] = {}
         keep, now = self.config.hill_cache, self.generations
@@ -427,7 +467,7 @@ class GeneticAlgorithm:
             if not decided:
                 accepted.append(j)
             j += 1
-        return [cands[i] for i in accepted]
+        return accepted
 
     def _on_accepted_hill(
         self,

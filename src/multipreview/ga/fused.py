@@ -21,9 +21,10 @@ from multipreview.evaluator.fast import FastEvaluator
 from multipreview.ga.operators import BlendCrossover, GaussianMutation, TournamentSelection
 from multipreview.kernels import field as kf
 from multipreview.kernels import ga as kg
+from multipreview.kernels import peaks as kp
 
 if TYPE_CHECKING:
-    from multipreview.ga.base import GeneticAlgorithm, Peak
+    from multipreview.ga.base import Candidates, GeneticAlgorithm, Peak
 
 
 def eligible(ga: GeneticAlgorithm) -> bool:
@@ -138,6 +139,16 @@ def offspring(
     return Z, Q, S, status
 
 
+def row_problem(ga: GeneticAlgorithm, target: HandTarget) -> kf.RowProblem:
+    """The :class:`~multipreview.kernels.field.RowProblem` of the GA's field at ``target``."""
+    fast, ev = ga.field.fast, ga.field.evaluator
+    assert isinstance(ev, FastEvaluator)
+    P, R = fast._targets(target, 1)
+    return kf.RowProblem(
+        fast.problem, P[0], R[0], fast.max_iterations, ev.problem, ev.scene.safety_distance
+    )
+
+
 def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak | None:
     """The pattern search of ``GeneticAlgorithm._climb`` in one kernel call.
 
@@ -149,10 +160,9 @@ def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak |
     k = p.z.size
     dirs = np.vstack([np.eye(k), -np.eye(k)])
     z, q = np.array(p.z, dtype=float), np.array(p.q, dtype=float)
-    cp, P, R, cap, ap, safety = _field_args(ga, target, 1, ga.field.fast.max_iterations)
     D = dirs.shape[0]
     S, rows, done = kf.climb(
-        z, q, float(p.S), float(h), dirs, ga.lower, ga.upper, (cp, P[0], R[0], cap, ap, safety),
+        z, q, float(p.S), float(h), dirs, ga.lower, ga.upper, row_problem(ga, target),
         np.empty((D, k)), np.empty((D, q.size)), np.empty(D),
     )  # fmt: skip
     if not done:
@@ -160,3 +170,38 @@ def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak |
     ga.field.evaluations += rows
     ga.evaluations += rows
     return Peak(z, q, float(S))
+
+
+def peaks(
+    ga: GeneticAlgorithm,
+    cands: Candidates,
+    target: HandTarget,
+    max_peaks: int,
+    merge: bool,
+) -> list[int] | None:
+    """The acceptance loop of ``GeneticAlgorithm.peaks`` in one kernel call.
+
+    Args:
+        ga: the GA (its field and niche radius).
+        cands: the candidates, best first.
+        target: the hand target of the living population.
+        max_peaks: at most this many.
+        merge: run the hill-valley tests.
+
+    Returns:
+        The accepted candidates' indices, best first; None, having counted nothing,
+        when a test point needs the reference backend (the caller then runs the
+        Python loop).
+    """
+    if cands.S.size == 0:
+        return []
+    accepted = np.empty(max_peaks, dtype=np.intp)
+    count, rows, done = kp.hill_peaks(
+        cands.Z, cands.Q, cands.S, float(ga.config.niche_radius), merge,
+        row_problem(ga, target), accepted,
+    )  # fmt: skip
+    if not done:
+        return None
+    ga.field.evaluations += rows
+    ga.evaluations += rows
+    return accepted[:count].tolist()

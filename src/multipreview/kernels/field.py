@@ -12,12 +12,70 @@ recomputes it with the reference backend; and the pattern search of
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit, prange
+from numpy.typing import NDArray
 
 from multipreview.kernels import CONVERGED, NO_NRT
-from multipreview.kernels.amsip import amsip_scratch, evaluate_row
-from multipreview.kernels.chart import chart_newton, chart_scratch
+from multipreview.kernels.amsip import AmsipProblem, AmsipScratch, amsip_scratch, evaluate_row
+from multipreview.kernels.chart import ChartProblem, ChartScratch, chart_newton, chart_scratch
+
+
+class RowProblem(NamedTuple):
+    """What one chart-field row at one hand target needs besides its genes and warm start.
+
+    Attributes:
+        chart: the chart's problem.
+        p_d: ``(3,)`` hand position target [m].
+        R_d: ``(3, 3)`` hand rotation target.
+        max_iter: the Newton cap.
+        amsip: the evaluator's problem.
+        safety: the safety distance d_s [m].
+    """
+
+    chart: ChartProblem
+    p_d: NDArray[np.float64]
+    R_d: NDArray[np.float64]
+    max_iter: int
+    amsip: AmsipProblem
+    safety: float
+
+
+class RowScratch(NamedTuple):
+    """Scratch of :func:`solve_row` for one thread (uninitialised)."""
+
+    chart: ChartScratch
+    amsip: AmsipScratch
+    ranks: NDArray[np.int64]
+    vols: NDArray[np.float64]
+    dists: NDArray[np.float64]
+
+
+@njit(cache=True)
+def row_scratch(n, m_chart, m_amsip):
+    """A :class:`RowScratch` for n joints, m_chart chart and m_amsip evaluator task rows."""
+    return RowScratch(
+        chart_scratch(n, m_chart),
+        amsip_scratch(n, m_amsip),
+        np.empty(n - 1, dtype=np.int64),
+        np.empty(n - 1),
+        np.empty(n - 1),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def solve_one(q, z, rp, sc):
+    """:func:`solve_row` of a configuration that is a warm start only (``known`` NaN).
+
+    ``rp`` a :class:`RowProblem`, ``sc`` a :class:`RowScratch`. Returns ``(S, flag)``.
+    """
+    s, _, _, _, fl = solve_row(
+        q, z, rp.chart, rp.p_d, rp.R_d, rp.max_iter, rp.amsip, rp.safety,
+        sc.chart, sc.amsip, sc.ranks, sc.vols, sc.dists, np.nan,
+    )  # fmt: skip
+    return s, fl
 
 
 @njit(cache=True, error_model="numpy", **NO_NRT)
@@ -80,12 +138,7 @@ def field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, known, out):
     iterations, flags)``, each ``(N,)``.
     """
     S, status, residual, iterations, flags = out
-    n, m = Q.shape[1], cp.rows.shape[0]
-    csc = chart_scratch(n, m)
-    asc = amsip_scratch(n, ap.rows.shape[0])
-    ranks = np.empty(n - 1, dtype=np.int64)
-    vols = np.empty(n - 1)
-    dists = np.empty(n - 1)
+    csc, asc, ranks, vols, dists = row_scratch(Q.shape[1], cp.rows.shape[0], ap.rows.shape[0])
     for k in range(start, stop):
         s, st, res, it, fl = solve_row(
             Q[k], Z[k], cp, P[k], R[k], max_iter, ap, safety, csc, asc, ranks, vols, dists, known[k]
@@ -125,45 +178,23 @@ def _best(St):
 
 
 @njit(cache=True, error_model="numpy")
-def climb(z, q, S, h, dirs, lower, upper, fld, Zt, Qt, St):
+def climb(z, q, S, h, dirs, lower, upper, rp, Zt, Qt, St):
     """Pattern search in place on the peak ``z (k,), q (n,)`` with value S (``GA._climb``).
 
     Steps of h [rad] along the rows of ``dirs (D, k)``, each trial clipped to the gene
     bounds and warm-started from q; the best trial is taken when it beats S, else h
-    is halved, until h < 1e-3. ``fld = (chart problem, p_d, R_d, Newton cap, AMSIP
-    problem, d_s)``; ``Zt, Qt, St`` are ``(D, .)`` scratch. Returns ``(S, rows,
-    done)``; done is False when a trial needed the reference backend (the caller
-    then redoes the climb).
+    is halved, until h < 1e-3. ``rp`` a :class:`RowProblem`; ``Zt, Qt, St`` are
+    ``(D, .)`` scratch. Returns ``(S, rows, done)``; done is False when a trial
+    needed the reference backend (the caller then redoes the climb).
     """
-    cp, p_d, R_d, max_iter, ap, safety = fld
-    n = q.shape[0]
-    csc = chart_scratch(n, cp.rows.shape[0])
-    asc = amsip_scratch(n, ap.rows.shape[0])
-    ranks = np.empty(n - 1, dtype=np.int64)
-    vols = np.empty(n - 1)
-    dists = np.empty(n - 1)
+    sc = row_scratch(q.shape[0], rp.chart.rows.shape[0], rp.amsip.rows.shape[0])
     rows = 0
     while h >= 1e-3:
         for d in range(dirs.shape[0]):
             for g in range(z.shape[0]):
                 Zt[d, g] = min(max(z[g] + h * dirs[d, g], lower[g]), upper[g])
             Qt[d, :] = q
-            s, _, _, _, fl = solve_row(
-                Qt[d],
-                Zt[d],
-                cp,
-                p_d,
-                R_d,
-                max_iter,
-                ap,
-                safety,
-                csc,
-                asc,
-                ranks,
-                vols,
-                dists,
-                np.nan,
-            )
+            s, fl = solve_one(Qt[d], Zt[d], rp, sc)
             if fl:
                 return S, rows, False
             St[d] = s

@@ -1,4 +1,6 @@
-"""The control law as one compiled call (issue 12, item 3: the split's control step).
+"""Compiled calls of the controllers: the control law, and the transition check's points.
+
+**The control law** (issue 12, item 3: the split's control step).
 
 :class:`CompiledLaw` computes what :meth:`Controller.velocities
 <multipreview.preview.base.Controller.velocities>` computes (Eqs. 27-28 with the
@@ -9,6 +11,10 @@ the speed limits and the barriers. Tests hold the two to each other. It needs
 every link-obstacle distance in closed form (the fast evaluator's capsules against
 boxes, spheres, capsules, cylinders): the potential's gradient is taken on the
 kernel's distances, with no Coal call.
+
+**The transition check's points** (issue 12, item 1): :class:`CompiledPoints` solves
+the points of a move as ``TransitionCheck._solve`` does, in one call of
+:func:`multipreview.kernels.transition.move_points`, on the same condition.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ from multipreview.errors import MultipreviewError, ShapeError
 from multipreview.evaluator.fast import FastEvaluator
 from multipreview.field import ChartField
 from multipreview.kernels import control as K
+from multipreview.kernels import transition as KT
 from multipreview.preview.base import Gains, rows_error, task_error
 
 
@@ -44,6 +51,79 @@ _SOURCES = {
 }
 
 
+def closed_form_evaluator(field: ChartField, what: str, instead: str) -> FastEvaluator:
+    """The field's evaluator, if it is the fast one with every pair in closed form.
+
+    Raises:
+        MultipreviewError: it is not (the message names ``what`` needs it, the first
+            pair left to Coal, and the alternative ``instead``).
+    """
+    ev = field.evaluator
+    if not isinstance(ev, FastEvaluator):
+        raise MultipreviewError(
+            f"{what} needs the 'fast' evaluator backend, got {type(ev).__name__}; "
+            f"choose backend 'fast', or {instead}"
+        )
+    if ev.coal_pairs:
+        a, b = ev.coal_pairs[0]
+        raise MultipreviewError(
+            f"{what} needs closed-form distances; link shape {ev.shapes[a].name!r} "
+            f"against obstacle {ev.scene.shapes[b].name!r} is left to Coal "
+            f"({len(ev.coal_pairs)} such pairs): use {instead}"
+        )
+    return ev
+
+
+def closed_form(field: ChartField) -> bool:
+    """Whether :func:`closed_form_evaluator` accepts the field."""
+    ev = field.evaluator
+    return isinstance(ev, FastEvaluator) and not ev.coal_pairs
+
+
+class CompiledPoints:
+    """The transition check's points in one kernel call (``TransitionCheck._solve``)."""
+
+    def __init__(self, field: ChartField) -> None:
+        """Args: field: the chart field (fast evaluator, every pair in closed form).
+
+        Raises:
+            MultipreviewError: the evaluator is not ``fast``, or leaves pairs to Coal.
+        """
+        ev = closed_form_evaluator(field, "the compiled transition check", "the Python check")
+        self.field, self.evaluator = field, ev
+        robot = field.robot
+        self._limits = (np.ascontiguousarray(robot.lower), np.ascontiguousarray(robot.upper))
+
+    def solve(
+        self,
+        Q0: NDArray[np.float64],
+        f: NDArray[np.float64],
+        ends: tuple[NDArray[np.float64], NDArray[np.float64]],
+        P: NDArray[np.float64],
+        R: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+        """Configurations, min link distances [m] and retries of the points ``f (N,)``.
+
+        Args:
+            Q0: ``(N, nq)`` warm starts [rad] (not modified).
+            f: ``(N,)`` fractions of the move.
+            ends: ``q_a, q_b (nq,)`` the move's ends (the retries' starts).
+            P: ``(N, 3)`` hand positions [m].
+            R: ``(N, 3, 3)`` hand rotations.
+        """
+        Q = np.array(Q0, dtype=float, order="C")
+        Z = np.ascontiguousarray(Q[:, self.field.redundant_index])
+        d = np.empty(Q.shape[0])
+        retries = KT.move_points(
+            Q, Z, np.ascontiguousarray(f, dtype=float),
+            np.ascontiguousarray(ends[0], dtype=float), np.ascontiguousarray(ends[1], dtype=float),
+            self.field.fast.problem, np.ascontiguousarray(P, dtype=float),
+            np.ascontiguousarray(R, dtype=float), self.evaluator.problem, *self._limits, d,
+        )  # fmt: skip
+        self.field.evaluations += Q.shape[0] + retries
+        return Q, d, int(retries)
+
+
 class CompiledLaw:
     """Eq. 27-28 with the barriers, compiled (the same law as ``Controller.velocities``).
 
@@ -62,19 +142,7 @@ class CompiledLaw:
         Raises:
             MultipreviewError: the evaluator is not ``fast``, or leaves pairs to Coal.
         """
-        ev = field.evaluator
-        if not isinstance(ev, FastEvaluator):
-            raise MultipreviewError(
-                f"the compiled control law needs the 'fast' evaluator backend, got "
-                f"{type(ev).__name__}; choose backend 'fast', or the Python law"
-            )
-        if ev.coal_pairs:
-            a, b = ev.coal_pairs[0]
-            raise MultipreviewError(
-                f"the compiled control law needs closed-form distances; link shape "
-                f"{ev.shapes[a].name!r} against obstacle {ev.scene.shapes[b].name!r} "
-                f"is left to Coal ({len(ev.coal_pairs)} such pairs): use the Python law"
-            )
+        ev = closed_form_evaluator(field, "the compiled control law", "the Python law")
         chart, robot = field.fast.problem, field.robot
         fields = K.LawProblem._fields
         self.problem = K.LawProblem(

@@ -28,7 +28,7 @@ branch between two points is a large ``|q_b - q_a|`` and is never certified.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -39,6 +39,7 @@ from multipreview.config import check_fields, require
 from multipreview.evaluator import link_shapes
 from multipreview.field import ChartField
 from multipreview.path import HandPath
+from multipreview.preview.compiled import CompiledPoints, closed_form
 from multipreview.robot import Robot
 
 #: Smallest fraction of a move between two checked points: a segment whose solved
@@ -112,6 +113,7 @@ class TransitionCheck:
         path: HandPath,
         K_v: float,
         config: TransitionConfig | None = None,
+        points: CompiledPoints | Literal["auto"] | None = "auto",
     ) -> None:
         """Set up.
 
@@ -120,7 +122,13 @@ class TransitionCheck:
             path: the hand path (the targets along the move).
             K_v: the null-space gain of the control law [1/s].
             config: the resolution.
+            points: the compiled solve of the points (the same results), None for the
+                Python one; ``"auto"`` compiles it where the field allows
+                (:func:`~multipreview.preview.compiled.closed_form`).
         """
+        if points == "auto":
+            points = CompiledPoints(field) if closed_form(field) else None
+        self.points = points
         self.field, self.path = field, path
         self.K_v = float(K_v)
         self.config = config or TransitionConfig()
@@ -176,6 +184,10 @@ class TransitionCheck:
         tt = self.times(f, q_a, q_b, t_a, t_b)
         R = self.path.rotations(tt)
         targets = TargetBatch(np.atleast_2d(self.path.position(tt)), R)
+        if self.points is not None:
+            Q, d, retries = self.points.solve(Q0, f, (q_a, q_b), targets.positions, R)
+            self.rows += f.size + retries
+            return Q, d
         sol = self.field.configurations(Q0[:, red], targets, Q0)
         Q, ok = sol.Q, sol.converged
         if not ok.all():

@@ -1,0 +1,124 @@
+"""The transition check's compiled points repeat the Python ones, bit for bit.
+
+``TransitionCheck`` solves the points of a move in one kernel call
+(:class:`~multipreview.preview.compiled.CompiledPoints`) when the evaluator is the
+fast one with every pair in closed form. Compared here with the Python solve (chart,
+retry from the nearer end, the evaluator's distances) on the moves a MultiPreview
+controller checks in its first steps, on three robots, plus moves between far-apart
+configurations (retries, failures, joint limits).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from multipreview.errors import MultipreviewError
+from multipreview.evaluator import make_evaluator
+from multipreview.field import ChartField
+from multipreview.kernels import transition as KT
+from multipreview.kernels.amsip import amsip_scratch
+from multipreview.preview.compiled import CompiledPoints
+from multipreview.preview.transition import TransitionCheck
+from multipreview.scenario import load_scenario
+from multipreview.simulation import SimulationConfig, simulate
+
+
+def _recorded_moves(scen, duration=0.2):
+    """The moves the controller's own check received in a short closed-loop run."""
+    ctrl = scen.controller("MultiPreview")
+    moves, check = [], TransitionCheck.check
+
+    def record(self, q_a, t_a, q_b, t_b):
+        moves.append((q_a.copy(), t_a, q_b.copy(), t_b))
+        return check(self, q_a, t_a, q_b, t_b)
+
+    TransitionCheck.check = record  # type: ignore[method-assign]
+    try:
+        simulate(scen, ctrl, SimulationConfig(duration=duration))
+    finally:
+        TransitionCheck.check = check  # type: ignore[method-assign]
+    return ctrl, moves
+
+
+def _far_moves(scen, ctrl, rng, count=12):
+    """Moves from q(0) to random chart solutions 3 s ahead: long, often off the branch."""
+    field, q0 = ctrl._field, scen.initial_configuration
+    red = field.redundant_index
+    Z = q0[red] + rng.uniform(-1.5, 1.5, size=(count, red.size))
+    Q0 = scen.robot.random_configurations(count, rng)
+    sol = field.configurations(Z, scen.path.target(3.0), Q0)
+    back = q0.copy()
+    back[red[0]] += np.pi  # the first redundant joint turned away: no solution on the way
+    return [(q0, 0.0, q, 3.0) for q in sol.Q[sol.converged]] + [(q0, 0.0, back, 3.0)]
+
+
+@pytest.fixture(scope="module", params=["pa10-paper", "planar4", "panda-s0-002"])
+def checks(request):
+    name = request.param
+    scen = load_scenario(f"suites/generated/panda/{name}.toml" if "-s0-" in name else name)
+    ctrl, moves = _recorded_moves(scen)
+    moves += _far_moves(scen, ctrl, np.random.default_rng(0))
+    field, path_, K_v = ctrl._field, ctrl.path, ctrl.gains.K_v
+    fast = TransitionCheck(field, path_, K_v, ctrl.transitions.config)
+    slow = TransitionCheck(field, path_, K_v, ctrl.transitions.config, points=None)
+    assert fast.points is not None and slow.points is None
+    return scen, moves, fast, slow
+
+
+def test_compiled_points_equal_python(checks):
+    scen, moves, fast, slow = checks
+    f = np.linspace(0.0, 1.0, 33)
+    retried = blocked = 0
+    for q_a, t_a, q_b, t_b in moves:
+        rows = slow.rows
+        Qa, da = fast._solve(f, q_a, q_b, t_a, t_b)
+        Qb, db = slow._solve(f, q_a, q_b, t_a, t_b)
+        assert np.array_equal(da, db, equal_nan=True)
+        ok = np.isfinite(db)
+        assert np.array_equal(Qa[ok], Qb[ok])
+        retried += slow.rows - rows > f.size
+        blocked += not ok.all()
+    assert retried >= 1 and blocked >= 1, (scen.name, retried, blocked)
+
+
+def test_compiled_check_gives_the_python_verdicts_and_rows(checks):
+    scen, moves, fast, slow = checks
+    seen = set()
+    for q_a, t_a, q_b, t_b in moves:
+        a, b = fast.check(q_a, t_a, q_b, t_b), slow.check(q_a, t_a, q_b, t_b)
+        assert a == b
+        seen.add((b.safe, b.reachable))
+    assert {(True, True), (False, True)} <= seen, scen.name  # safe and unsafe moves
+
+
+def test_field_work_counter_counts_the_compiled_rows(checks):
+    _, moves, fast, slow = checks
+    q_a, t_a, q_b, t_b = moves[-1]
+    for tc in (fast, slow):
+        before = tc.field.evaluations
+        rows = tc.check(q_a, t_a, q_b, t_b).rows
+        assert tc.field.evaluations - before == rows
+
+
+def test_min_distance_is_the_evaluator_s(checks):
+    """On random configurations, in the limits and out of them (the chart never returns those)."""
+    scen, _, fast, _ = checks
+    rng = np.random.default_rng(4)
+    Q = scen.robot.random_configurations(40, rng)
+    Q[::4, 0] = scen.robot.upper[0] + 0.1
+    ev = fast.field.evaluator.evaluate(Q)
+    want = np.where(ev.feasible, ev.distances.min(axis=1), -np.inf)
+    sc = amsip_scratch(Q.shape[1], fast.points.evaluator.problem.rows.shape[0])
+    lower, upper = fast.points._limits
+    dist = np.empty(Q.shape[1] - 1)
+    got = [KT.min_distance(q, fast.points.evaluator.problem, sc, dist, lower, upper) for q in Q]
+    assert np.array_equal(got, want) and not ev.feasible.all()
+
+
+def test_compiled_points_need_closed_form_distances():
+    scen = load_scenario("planar4")
+    ref = ChartField(scen.chart(), make_evaluator(scen.robot, scen.task, scen.scene, "reference"))
+    with pytest.raises(MultipreviewError, match="'fast' evaluator backend"):
+        CompiledPoints(ref)
+    assert TransitionCheck(ref, scen.path, 1.0).points is None
