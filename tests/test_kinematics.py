@@ -15,6 +15,7 @@ from multipreview.kinematics import (
     link_kinematics,
     null_space,
     pinv,
+    tip_positions,
 )
 
 unit = st.lists(st.floats(0.02, 0.98), min_size=7, max_size=7)
@@ -146,3 +147,12 @@ def test_tip_positions_against_exact_planar_geometry(planar4):
     expected = np.cumsum(lengths[:, None] * np.c_[np.cos(angles), np.sin(angles)], axis=0)
     tips = Configuration(planar4, q).tip_positions()
     assert_close(tips[:, :2], expected, EXACT_TOL, "planar tips")
+
+
+def test_batch_tip_positions_are_the_configurations(any_robot):
+    rng = np.random.default_rng(2)
+    Q = any_robot.random_configurations(7, rng)
+    want = np.stack([Configuration(any_robot, q).tip_positions() for q in Q])
+    assert np.array_equal(tip_positions(any_robot, Q), want)
+    with pytest.raises(ShapeError):
+        tip_positions(any_robot, Q[:, :-1])

@@ -22,6 +22,7 @@ from multipreview.preview import (
     PreviewConfig,
 )
 from multipreview.preview.global_reference import GlobalConfig, plan_global, stage_times
+from multipreview.preview.multi_preview import unique_shapes
 from multipreview.preview.transition import TransitionCheck, TransitionConfig
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
@@ -96,6 +97,21 @@ def test_candidates_are_distinct_shapes_with_the_arm_s_basin_first(paper):
     climbed = ctrl.gas[0].climb(arm, ctrl.path.target(stages[0].t), h=0.02)
     assert np.array_equal(climbed.z, own.z) and climbed.S == own.S
     assert np.all(np.abs(own.q - q) <= ctrl.reach + 1e-12)
+
+
+def test_unique_shapes_keep_the_first_of_each_shape():
+    rng = np.random.default_rng(0)
+    base = rng.normal(size=(3, 4, 3))
+    # 0, 1 and 2 are distinct; 3 copies 0 within 1 cm on every tip, 4 copies 1 but one
+    # tip 3 cm away (another shape), 5 copies 2 exactly
+    near = base[0] + 0.009 / np.sqrt(3)
+    far = base[1].copy()
+    far[2] += [0.03, 0.0, 0.0]
+    tips = np.concatenate([base, [near, far, base[2]]])
+    assert unique_shapes(tips, 0.02) == [0, 1, 2, 4]
+    assert unique_shapes(tips, 0.001) == [0, 1, 2, 3, 4]
+    assert unique_shapes(tips[[3, 0]], 0.02) == [0]
+    assert unique_shapes(tips[:0], 0.02) == []
 
 
 def test_first_member_blend_and_mean_blend(paper):

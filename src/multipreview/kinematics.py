@@ -196,6 +196,25 @@ class LinkKinematics(NamedTuple):
     hand_rotation: NDArray[np.float64]
 
 
+def tip_positions(robot: Robot, Q: ArrayLike) -> NDArray[np.float64]:
+    """World positions of every link tip for a batch ``Q: (N, nq)``: ``(N, n, 3)`` [m] (Eq. 3).
+
+    :meth:`Configuration.tip_positions` of each row, with no Jacobians computed.
+
+    Raises:
+        ShapeError: Q has the wrong shape, NaN or inf.
+    """
+    Q = robot.check_batch(Q)
+    ids = robot.tip_frame_ids
+    data = robot.model.createData()
+    tips = np.empty((Q.shape[0], len(ids), 3))
+    for k, q in enumerate(Q):
+        pin.framesForwardKinematics(robot.model, data, q)
+        for i, f in enumerate(ids):
+            tips[k, i] = data.oMf[f].translation
+    return tips
+
+
 def link_kinematics(robot: Robot, Q: ArrayLike) -> LinkKinematics:
     """Link-tip Jacobians, tip positions and hand orientations for a batch ``Q: (N, nq)``.
 

@@ -29,7 +29,7 @@ from multipreview.chart import HandTarget
 from multipreview.config import check_fields, require
 from multipreview.field import ChartField
 from multipreview.ga import GAConfig, GeneticAlgorithm, Peak
-from multipreview.kinematics import Configuration
+from multipreview.kinematics import tip_positions
 from multipreview.path import HandPath
 from multipreview.preview.base import (
     Controller,
@@ -163,16 +163,20 @@ class Stage(NamedTuple):
     kinds: list[str]
 
 
-def unique_shapes(confs: list[Configuration], tolerance: float) -> list[int]:
+def unique_shapes(tips: NDArray[np.float64], tolerance: float) -> list[int]:
     """Indices of the first configuration of each distinct arm shape.
 
     Two configurations have one shape when all their link tips lie within
     ``tolerance`` [m] of each other (joint-space copies: aligned axes, 2 pi turns).
+
+    Args:
+        tips: ``(N, n, 3)`` each configuration's link tips [m] (:func:`tip_positions`).
+        tolerance: [m].
     """
+    apart = np.linalg.norm(tips[:, None] - tips[None, :], axis=-1).max(axis=-1) > tolerance
     kept: list[int] = []
-    tips = [c.tip_positions() for c in confs]
-    for i, p in enumerate(tips):
-        if all(np.max(np.linalg.norm(p - tips[j], axis=1)) > tolerance for j in kept):
+    for i in range(tips.shape[0]):
+        if apart[i, kept].all():
             kept.append(i)
     return kept
 
@@ -288,8 +292,8 @@ class MultiPreview(Controller):
                 hold = Peak(hold.z, held.Q[0], float(held.S[0]))
             pool = [(local, "own"), (hold, "hold")] + [(p, "peak") for p in peaks]
             pool = [(c, k) for c, k in pool if c.S > 0]
-            confs = [Configuration(self.robot, c.q) for c, _ in pool]
-            keep = unique_shapes(confs, self.config.shape_tolerance)[: self.config.candidates]
+            tips = tip_positions(self.robot, np.array([c.q for c, _ in pool]).reshape(-1, q.size))
+            keep = unique_shapes(tips, self.config.shape_tolerance)[: self.config.candidates]
             out.append(Stage(float(tf), [pool[j][0] for j in keep], [pool[j][1] for j in keep]))
         self._steps += 1
         return out

@@ -14,9 +14,11 @@ evaluators and can be tested on constructed stages.
 
 from __future__ import annotations
 
-import itertools
+import functools
 from collections.abc import Callable, Sequence
 from typing import NamedTuple
+
+import numpy as np
 
 #: ``transition(stage, i_from, i_to)``: may the arm move from candidate ``i_from`` of
 #: stage ``stage - 1`` (``i_from = -1``: the arm itself, at stage 0) to candidate
@@ -64,13 +66,12 @@ def select_sequence(stage_S: Sequence[Sequence[float]], transition: Transition) 
 
     positive = [[j for j, s in enumerate(S) if s > 0] for S in stage_S]
     for depth in range(len(stage_S), 0, -1):
-        ranked = sorted(
-            itertools.product(*positive[:depth]),
-            key=lambda seq: (-sum(stage_S[k][j] for k, j in enumerate(seq)), seq),
-        )
-        for seq in ranked:
+        cols = [np.array([stage_S[k][j] for j in positive[k]], dtype=float) for k in range(depth)]
+        # the sums in itertools.product order (index order), summed left to right
+        total = functools.reduce(np.add.outer, cols).ravel()
+        for flat in np.argsort(-total, kind="stable"):  # best first, ties in index order
+            at = np.unravel_index(flat, [c.size for c in cols])
+            seq = tuple(positive[k][int(i)] for k, i in enumerate(at))
             if all(ok(k, seq[k - 1] if k else -1, j) for k, j in enumerate(seq)):
-                return SequenceChoice(
-                    tuple(seq), float(sum(stage_S[k][j] for k, j in enumerate(seq)))
-                )
+                return SequenceChoice(seq, float(total[flat]))
     return SequenceChoice((), float("-inf"))
