@@ -61,6 +61,14 @@ def test_budget_benchmark_runs():
     assert rows["MultiPreview@preview.rotate=true"] < rows["MultiPreview"]
 
 
+def test_mesh_benchmark_runs():
+    result = _run("bench_meshes.py")
+    models = {"pa10 (primitives)", "panda primitives", "panda hulls", "panda meshes"}
+    assert result["bench"] == "meshes" and set(result["evaluator_row_s"]) == models
+    assert set(result["step_median_s"]["panda hulls"]) == {"NoPreview"}
+    assert result["to_pa10"]["pa10 (primitives)"]["NoPreview"] == 1.0
+
+
 def test_ga_benchmark_runs():
     result = _run("bench_ga.py")
     assert result["bench"] == "ga" and set(result["generation_s"]) == {"16", "64"}

@@ -105,6 +105,37 @@ def test_fast_falls_back_to_coal_for_meshes():
     assert fast.coal_pairs  # panda links are meshes: every pair goes to Coal
 
 
+def test_mesh_links_become_their_convex_hulls():
+    """A hull contains its mesh: no link distance is above the mesh's, some are below.
+
+    On the UR5 (non-convex link meshes, no primitive model in example-robot-data).
+    """
+    from multipreview.robot import collision_model, collision_summary
+
+    hulls, meshes = load_robot("ur5"), load_robot("ur5", meshes="meshes")
+    assert hulls.meshes == "hulls" and meshes.meshes == "meshes"
+    kinds, raw = collision_summary(hulls), collision_summary(meshes)
+    assert "mesh" not in kinds and kinds["convex"] == raw["mesh"] and "convex" not in raw
+    assert collision_model(hulls) == "convex hulls of the meshes and primitive shapes"
+    assert collision_model(meshes) == "meshes and primitive shapes"
+    scene = _scene(
+        _cylinder("pillar", 0.1, 1.0, [0.3, 0.2, 0.3]),
+        {"name": "ball", "type": "sphere", "radius": 0.1, "xyz": [0.3, -0.3, 0.4]},
+    )
+    Q = hulls.random_configurations(40, np.random.default_rng(5))
+    a = make_evaluator(hulls, "x y z", scene, "reference").evaluate(Q).distances
+    b = make_evaluator(meshes, "x y z", scene, "reference").evaluate(Q).distances
+    apart = b > 0
+    assert apart.sum() > 100
+    assert np.all(a[apart] <= b[apart] + 1e-9)
+    assert np.any(a[apart] < b[apart] - 1e-3) and np.all(a[apart] > b[apart] - 0.05)
+
+
+def test_unknown_mesh_mode_is_refused():
+    with pytest.raises(MultipreviewError, match="'hulls', 'meshes'"):
+        load_robot("planar4", meshes="bvh")
+
+
 def test_all_cores_equal_one_thread(paper_robot, paper_scene):
     Q = paper_robot.random_configurations(300, np.random.default_rng(23))
     one = make_evaluator(paper_robot, PA10_PAPER.task, paper_scene, "fast", threads=1).evaluate(Q)

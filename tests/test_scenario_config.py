@@ -33,6 +33,7 @@ DUR, SCN = "duration = 16.0", 'file = "planar4"'
 CASES = [
     ("", sub(M, M + "\nmodle = 1"), r"\[robot\]: unknown key\(s\) 'modle'"),
     ("", sub(M, M + '\nargs = "l1=0.4"'), r"\[robot\]\.args: expected a table"),
+    ("", sub(M, M + '\nmeshes = "bvh"'), r"\[robot\]\.meshes: expected one of 'hulls', 'meshes'"),
     ("", sub(AX, AX + '\naxis = "x"'), r"\[task\]: unknown key\(s\) 'axis'"),
     ("", sub(RED, 'redundant = "J1"'), r"\[task\]\.redundant: expected a list of joint names"),
     ("", sub(DUR, DUR + "\nspeed = 2"), r"\[path\]: unknown key\(s\) 'speed'"),

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.errors import MultipreviewError, ShapeError
-from multipreview.robot import Robot, collision_summary, load_robot
+from multipreview.robot import MESH_MODES, Robot, collision_model, collision_summary, load_robot
 
 if TYPE_CHECKING:
     from multipreview.simulation import Run
@@ -152,10 +152,22 @@ def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
         help="expand a user's xacro file as xacro does, running the Python it holds "
         "(README, Trust); default: refuse it",
     )
+    parser.add_argument(
+        "--meshes",
+        choices=MESH_MODES,
+        default="hulls",
+        help="mesh collision shapes: their convex hulls (default) or the meshes",
+    )
 
 
 def _robot(args: argparse.Namespace) -> Robot:
-    return load_robot(args.robot, hand=args.hand, trusted=args.trusted, **dict(args.xacro_args))
+    return load_robot(
+        args.robot,
+        hand=args.hand,
+        trusted=args.trusted,
+        meshes=args.meshes,
+        **dict(args.xacro_args),
+    )
 
 
 def robot_info(robot: Robot) -> dict[str, Any]:
@@ -171,6 +183,7 @@ def robot_info(robot: Robot) -> dict[str, Any]:
         "hand": robot.hand,
         "source": str(robot.source) if robot.source else None,
         "collision": collision_summary(robot),
+        "collision_model": collision_model(robot),
     }
 
 
@@ -183,7 +196,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
     print(f"robot {info['name']}: {info['nq']} joints, hand frame {info['hand']!r}")
     print(f"source: {info['source']}")
     shapes = ", ".join(f"{n} {k}" for k, n in sorted(info["collision"].items())) or "none"
-    print(f"collision shapes of the moving links: {shapes}")
+    print(f"collision shapes of the moving links: {shapes} ({info['collision_model']})")
     print(f"{'joint':<24}{'lower [deg]':>12}{'upper [deg]':>12}{'speed [rad/s]':>15}  link tip")
     for j, tip in zip(robot.joints, robot.tips, strict=True):
         deg = 180.0 / 3.141592653589793

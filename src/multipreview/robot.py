@@ -35,6 +35,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import NamedTuple
 
+import coal
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -74,15 +75,38 @@ PRIMITIVE_SUFFIX = "_collision"
 
 
 def collision_summary(robot: Robot) -> dict[str, int]:
-    """The moving links' collision shapes counted by kind (``mesh``, ``sphere``, ...)."""
+    """The moving links' collision shapes counted by kind (``mesh``, ``convex``, ``sphere``, ...).
+
+    ``convex`` shapes are the convex hulls of meshes (:data:`MESH_MODES`) or convex
+    shapes of the file.
+    """
     kinds: dict[str, int] = {}
     for obj in robot.collision_model.geometryObjects:
         if obj.parentJoint == 0:
             continue
         name = type(obj.geometry).__name__.lower()
-        kind = "mesh" if name.startswith("bvh") or "convex" in name else name
+        kind = "mesh" if name.startswith("bvh") else "convex" if "convex" in name else name
         kinds[kind] = kinds.get(kind, 0) + 1
     return kinds
+
+
+def collision_model(robot: Robot) -> str:
+    """Which collision model was taken, in words (``info`` prints it).
+
+    ``"primitive shapes"``, ``"convex hulls of the meshes"`` (or with primitives),
+    ``"meshes"`` (as Coal BVHs), or ``"none"``.
+    """
+    kinds = collision_summary(robot)
+    if not kinds:
+        return "none"
+    parts = {
+        "convex": "convex hulls of the meshes" if robot.meshes == "hulls" else "convex shapes",
+        "mesh": "meshes",
+    }
+    named = [parts[k] for k in ("convex", "mesh") if k in kinds]
+    if len(named) < len(kinds):
+        named.append("primitive shapes")
+    return " and ".join(named)
 
 
 def erd_robots_dir() -> Path:
@@ -325,6 +349,8 @@ class Robot:
         hand: name of the hand frame (tip of link n).
         tips: names of the link-tip frames, one per link, the hand last.
         source: the file the model came from, if any.
+        meshes: how the links' mesh collision shapes are used, one of
+            :data:`MESH_MODES` (``"hulls"``: replaced by their convex hulls).
     """
 
     name: str
@@ -335,6 +361,7 @@ class Robot:
     hand: str
     tips: tuple[str, ...]
     source: Path | None = None
+    meshes: str = "hulls"
 
     @property
     def nq(self) -> int:
@@ -612,6 +639,33 @@ def _build_models(
     return model, collision, visual
 
 
+#: How the links' mesh collision shapes are used: ``"hulls"`` replaces each by its convex
+#: hull (Coal's qhull; a hull contains its mesh, so a distance to it is never larger:
+#: conservative, and Coal's convex-convex distance is much faster than a mesh's BVH),
+#: ``"meshes"`` keeps the meshes.
+MESH_MODES = ("hulls", "meshes")
+
+
+def _mesh_hulls(collision: pin.GeometryModel, where: str) -> None:
+    """Replace every mesh (BVH) shape of ``collision`` (ours, just built) by its convex hull.
+
+    Raises:
+        ModelLoadError: Coal cannot build a shape's hull (the message names it).
+    """
+    for obj in collision.geometryObjects:
+        geom = obj.geometry
+        if not isinstance(geom, coal.BVHModelBase):
+            continue
+        try:
+            geom.buildConvexHull(True, "Qt")
+        except (RuntimeError, ValueError) as exc:
+            raise ModelLoadError(
+                f"{where}: collision shape {obj.name!r}: Coal could not build the convex hull "
+                f"of its mesh ({exc}); load the robot with meshes='meshes'"
+            ) from exc
+        obj.geometry = geom.convex
+
+
 def _serial_chain(model: pin.Model, hand_id: int) -> list[int]:
     """Joint ids from the base to the hand's parent joint."""
     chain = []
@@ -651,6 +705,7 @@ def load_robot(
     hand: str | None = None,
     *,
     trusted: bool = False,
+    meshes: str = "hulls",
     **xacro_args: object,
 ) -> Robot:
     """Load a serial arm from a built-in name, a URDF/xacro path or example-robot-data.
@@ -667,6 +722,8 @@ def load_robot(
         hand: the hand frame (tip of the last link); default: the model's last frame.
         trusted: expand a user's xacro file as xacro does, running the Python it
             holds (see :func:`expand_xacro`); the built-in models are always trusted.
+        meshes: how mesh collision shapes are used, one of :data:`MESH_MODES`
+            (a robot that ships a primitive collision model is loaded from that).
         **xacro_args: arguments for a xacro file (e.g. ``tool_length=0.2`` [m],
             ``base_xyz=(-0.5, -0.05, 0)`` [m]); a built-in model's are checked first
             against :data:`BUILTIN_ARG_RULES`.
@@ -694,11 +751,14 @@ def load_robot(
         )
     else:
         urdf = read_utf8(path, "URDF file")
-    return robot_from_urdf(urdf, hand=hand or default_hand or None, source=path)
+    return robot_from_urdf(urdf, hand=hand or default_hand or None, source=path, meshes=meshes)
 
 
 def robot_from_urdf(
-    urdf: str, hand: str | None = None, source: str | os.PathLike[str] | None = None
+    urdf: str,
+    hand: str | None = None,
+    source: str | os.PathLike[str] | None = None,
+    meshes: str = "hulls",
 ) -> Robot:
     """Build a robot from URDF text (no xacro: nothing in it is run).
 
@@ -709,13 +769,17 @@ def robot_from_urdf(
         hand: the hand frame; default: the model's last frame.
         source: the file the text came from: names it in messages, and its folder
             (and that folder's parent) is searched for ``package://`` meshes.
+        meshes: how mesh collision shapes are used, one of :data:`MESH_MODES`.
 
     Raises:
-        ModelLoadError: not a valid URDF, invalid limits or geometry, or unsupported joints.
+        ModelLoadError: not a valid URDF, invalid limits or geometry, unsupported
+            joints, an unknown ``meshes`` mode, or a mesh whose hull Coal cannot build.
         FrameError: unknown hand frame.
     """
     if not isinstance(urdf, str) or not urdf.strip():
         raise ModelLoadError(f"URDF text must be a non-empty string, got {urdf!r:.80}")
+    if meshes not in MESH_MODES:
+        raise ModelLoadError(f"meshes must be one of {choices(MESH_MODES)}, got {meshes!r}")
     path = Path(source) if source is not None else None
     where = str(path) if path is not None else "URDF text"
     package_dirs = []
@@ -741,6 +805,8 @@ def robot_from_urdf(
         )
     _check_joints(model, where)
     _check_geometry(collision, where)
+    if meshes == "hulls":
+        _mesh_hulls(collision, where)
     tips = (*_add_tip_frames(model), hand_name)
     default_name = path.stem if path is not None else "robot"
     return Robot(
@@ -752,4 +818,5 @@ def robot_from_urdf(
         hand=hand_name,
         tips=tips,
         source=path,
+        meshes=meshes,
     )

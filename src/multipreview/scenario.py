@@ -6,6 +6,7 @@ A scenario names everything a run needs, so that a user can write their own::
     [robot]
     model = "pa10"                       # built-in, URDF/xacro path, example-robot-data
     trusted = false                      # optional: run the Python of a user's xacro file
+    meshes = "hulls"                     # optional: mesh collision shapes as convex hulls
     args = { base_xyz = [-0.5, -0.05, 0.0], tool_length = 0.2 }   # xacro arguments
     [task]
     axes = "x y z wy wz"                 # U_m
@@ -55,7 +56,7 @@ from multipreview.kinematics import TaskSpace
 from multipreview.path import HandPath, LinePath, PathError, parse_path
 from multipreview.preview import OPTION_TABLES, Controller, ControllerSettings, Gains
 from multipreview.preview.registry import available_controllers, missing_hint, split_variant
-from multipreview.robot import Robot, data_dir, load_robot
+from multipreview.robot import MESH_MODES, Robot, data_dir, load_robot
 from multipreview.scene import Scene, builtin_scenes, load_scene
 from multipreview.simulation.config import SimulationConfig
 
@@ -86,7 +87,7 @@ _SECTIONS = (
     "ga",
     "simulation",
 )
-_ROBOT_KEYS = ("model", "args", "hand", "trusted")
+_ROBOT_KEYS = ("model", "args", "hand", "trusted", "meshes")
 _TASK_KEYS = ("axes", "redundant", "initial_guess_deg")
 
 
@@ -110,6 +111,8 @@ class Scenario:
         description: what the scenario is for.
         trusted: ``[robot].trusted``: expand the robot's xacro file as xacro does,
             running the Python it holds (see :func:`~multipreview.robot.load_robot`).
+        meshes: ``[robot].meshes``: how mesh collision shapes are used
+            (:data:`~multipreview.robot.MESH_MODES`).
         text: the scenario file's TOML text, as read (embedded in run files).
     """
 
@@ -127,12 +130,19 @@ class Scenario:
     source: Path | None = None
     description: str = ""
     trusted: bool = False
+    meshes: str = "hulls"
     text: str = ""
 
     @cached_property
     def robot(self) -> Robot:
         """The robot (loaded once)."""
-        return load_robot(self.robot_spec, hand=self.hand, trusted=self.trusted, **self.robot_args)
+        return load_robot(
+            self.robot_spec,
+            hand=self.hand,
+            trusted=self.trusted,
+            meshes=self.meshes,
+            **self.robot_args,
+        )
 
     @cached_property
     def scene(self) -> Scene:
@@ -341,6 +351,11 @@ def parse_scenario(data: Mapping[str, Any], source: Path, text: str = "") -> Sce
     trusted = robot.get("trusted", False)
     if not isinstance(trusted, bool):
         raise ScenarioError(f"{f}: [robot].trusted: expected true or false, got {trusted!r}")
+    meshes = robot.get("meshes", "hulls")
+    if meshes not in MESH_MODES:
+        raise ScenarioError(
+            f"{f}: [robot].meshes: expected one of {choices(MESH_MODES)}, got {meshes!r}"
+        )
     scene_file = str(_get(scene, "file", f"{f}: [scene]"))
     if scene_file not in builtin_scenes():
         scene_file = str((source.parent / scene_file).resolve())
@@ -360,6 +375,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, text: str = "") -> Sce
         source=source,
         description=str(data.get("description", "")),
         trusted=trusted,
+        meshes=meshes,
         text=text,
     )
     _check_parts(scen, f)
