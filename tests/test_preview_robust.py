@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from pathlib import Path
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 from helpers import blocked_planar_scenario
+from multipreview.errors import MultipreviewError
 from multipreview.ga import Peak
 from multipreview.kernels.planning import dp_step
 from multipreview.kinematics import Configuration
@@ -214,6 +216,23 @@ def test_the_global_plan_reaches_the_end_of_a_path_between_whole_stages():
     ctrl = GlobalReference(scen.path, scen.field(), config=GlobalConfig(step_deg=4.0))
     run = simulate(scen, ctrl)
     assert run.summary()["completed"], run.events
+
+
+def test_global_reference_with_the_local_term_adds_the_gradient_step():
+    from multipreview.preview.no_preview import NoPreviewConfig, gradient_reference
+
+    scen = load_scenario("planar4")
+    field, cfg = scen.field(), GlobalConfig(step_deg=6.0)
+    plain = GlobalReference(scen.path, field, config=cfg)
+    local = GlobalReference(scen.path, field, config=dataclasses.replace(cfg, local=2.0))
+    q = scen.initial_configuration
+    for t in (0.0, 3.0):
+        state = ControlState(t, Configuration(scen.robot, q))
+        a, b = plain.reference(state).q_ref, local.reference(state).q_ref
+        step = gradient_reference(field, scen.path, state, NoPreviewConfig()) - q
+        assert np.any(step != 0) and np.allclose(b - a, 2.0 * step, rtol=0, atol=1e-12)
+    with pytest.raises(MultipreviewError, match="local"):
+        GlobalConfig(local=-1.0)
 
 
 def test_every_move_of_the_chosen_sequence_is_certified(paper):

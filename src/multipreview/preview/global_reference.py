@@ -36,6 +36,7 @@ from multipreview.preview.base import (
     ControlState,
     Gains,
 )
+from multipreview.preview.no_preview import NoPreviewConfig, gradient_reference
 
 
 @dataclass(frozen=True)
@@ -46,17 +47,23 @@ class GlobalConfig:
         stage: DP stage interval [s].
         step_deg: grid step [deg].
         lead: the plan is followed this far ahead of the current time [s].
+        local: as ``[controller.preview].local``: add this many times the local
+            method's step ``gain * grad S`` at the present configuration (NoPreview's,
+            ``[controller.no_preview]``) to ``q_ref``, so that the plan chooses where
+            to go and the gradient climbs where the arm is (0: track the plan alone).
     """
 
     stage: float = 1.0
     step_deg: float = 2.0
     lead: float = 0.5
+    local: float = 0.0
 
     def __post_init__(self) -> None:
         check_fields(self)
         require(self.stage > 0, self, "stage", "> 0 [s]", self.stage)
         require(0 < self.step_deg <= 30, self, "step_deg", "in (0, 30] [deg]", self.step_deg)
         require(self.lead >= 0, self, "lead", ">= 0 [s]", self.lead)
+        require(self.local >= 0, self, "local", ">= 0", self.local)
 
 
 class GlobalPlan(NamedTuple):
@@ -229,10 +236,20 @@ class GlobalReference(Controller):
         field: ChartField,
         gains: Gains | None = None,
         config: GlobalConfig | None = None,
+        local: NoPreviewConfig | None = None,
     ) -> None:
-        """Args: path, field, gains: see :class:`Controller`; config: stage, grid, lead."""
+        """Set up.
+
+        Args:
+            path: the hand path (see :class:`Controller`).
+            field: the chart field.
+            gains: the control law's gains.
+            config: stage, grid, lead and local.
+            local: the local method's gradient step (for ``config.local``).
+        """
         super().__init__(path, field, gains)
         self.config = config or GlobalConfig()
+        self.local = local or NoPreviewConfig()
         self.plan: GlobalPlan | None = None
 
     @classmethod
@@ -240,7 +257,8 @@ class GlobalReference(Controller):
         cls, path: HandPath, field: ChartField, settings: ControllerSettings
     ) -> GlobalReference:
         """Build with the ``[controller.global]`` settings."""
-        return cls(path, field, settings.gains, settings.options.get("global"))
+        options = settings.options
+        return cls(path, field, settings.gains, options.get("global"), options.get("no_preview"))
 
     def prepare(self, state: ControlState) -> None:
         """Plan the whole path from the current configuration."""
@@ -268,6 +286,10 @@ class GlobalReference(Controller):
         z = np.array([np.interp(tt, self.plan.times, self.plan.Z[:, k]) for k in range(2)])
         q_ref = q.copy()
         q_ref[self.field.redundant_index] = z
+        if self.config.local > 0:
+            q_ref += self.config.local * (
+                gradient_reference(self.field, self.path, state, self.local) - q
+            )
         k = int(np.searchsorted(self.plan.times, tt))
         k = min(k, len(self.plan.times) - 1)
         return ControlOutput(q_ref, self.plan.Q[k : k + 1], np.array([k]), self.plan.S[k : k + 1])
