@@ -29,7 +29,7 @@ VALUES = ["0", "-1", "nan", "inf", "-inf", "1e308", "1e-300", "0.05", "15", "100
           MISSING, OUT]  # fmt: skip
 #: Each command's options, and whether they take a value.
 FLAGS = {
-    "info": {"--arg": 1, "--hand": 1, "--json": 0, "--trusted": 0},
+    "info": {"--arg": 1, "--hand": 1, "--json": 0, "--trusted": 0, "--meshes": 1},
     "evaluate": {
         "--arg": 1,
         "--hand": 1,
@@ -41,6 +41,7 @@ FLAGS = {
         "--backend": 1,
         "--json": 0,
         "--trusted": 0,
+        "--meshes": 1,
     },
     "map": {"--t": 1, "--out": 1, "--step": 1, "--no-ga": 0, "--seed": 1},
     "compare": {

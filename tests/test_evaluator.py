@@ -131,6 +131,25 @@ def test_mesh_links_become_their_convex_hulls():
     assert np.any(a[apart] < b[apart] - 1e-3) and np.all(a[apart] > b[apart] - 0.05)
 
 
+def test_the_mesh_mode_reaches_the_robot_from_the_command_line_and_a_scenario(capsys, tmp_path):
+    import json
+
+    from multipreview.cli import main
+    from multipreview.scenario import load_scenario
+
+    for flags, kind, model in (
+        ([], "convex", "convex hulls"),
+        (["--meshes", "meshes"], "mesh", "meshes"),
+    ):
+        assert main(["info", "ur5", "--json", *flags]) == 0
+        info = json.loads(capsys.readouterr().out)
+        assert kind in info["collision"] and info["collision_model"].startswith(model)
+    text = (Path(__file__).resolve().parents[1] / "scenarios" / "planar4.toml").read_text()
+    path = tmp_path / "s.toml"
+    path.write_text(text.replace('model = "planar4"', 'model = "planar4"\nmeshes = "meshes"'))
+    assert load_scenario(path).robot.meshes == "meshes"
+
+
 def test_unknown_mesh_mode_is_refused():
     with pytest.raises(MultipreviewError, match="'hulls', 'meshes'"):
         load_robot("planar4", meshes="bvh")

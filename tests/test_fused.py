@@ -33,17 +33,35 @@ def _same_population(a, b):
         assert np.array_equal(x, y, equal_nan=True)
 
 
+def _count_peak_rows(monkeypatch):
+    """Record the rows each GA spends in ``peaks`` (the compiled loop solves fewer)."""
+    spent: dict[int, int] = {}
+    peaks = GeneticAlgorithm.peaks
+
+    def counted(self, *args, **kwargs):
+        before = self.evaluations
+        try:
+            return peaks(self, *args, **kwargs)
+        finally:
+            spent[id(self)] = spent.get(id(self), 0) + self.evaluations - before
+
+    monkeypatch.setattr(GeneticAlgorithm, "peaks", counted)
+    return spent
+
+
 @pytest.mark.parametrize("seed", [0, 3])
-def test_fused_generations_equal_python(setup, seed):
+def test_fused_generations_equal_python(setup, seed, monkeypatch):
     scen, field = setup
+    spent = _count_peak_rows(monkeypatch)
     fast, slow = _pair(field, seed=seed)
     for t in np.linspace(0.0, 1.0, 6):
         target = scen.path.target(float(t))
         for ga in (fast, slow):
             ga.step(target, generations=3)
         _same_population(fast, slow)
-        # the step's peaks: the compiled loop solves only the hill tests it reads
-        assert fast.evaluations <= slow.evaluations
+        # the generations' rows are the same; the peaks' fewer on the compiled path
+        assert fast.evaluations - spent[id(fast)] == slow.evaluations - spent[id(slow)]
+        assert spent[id(fast)] <= spent[id(slow)]
         assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
 
 
@@ -67,6 +85,35 @@ def test_fused_climb_equals_python(setup):
         for h in (None, 0.02):
             a, b = fast.climb(p, target, h=h), slow.climb(p, target, h=h)
             assert np.array_equal(a.z, b.z) and np.array_equal(a.q, b.q) and a.S == b.S
+
+
+def lazy_peaks_rows(ga, max_peaks=8):
+    """The rows a lazy acceptance solves: near copies first, then each test against the
+    accepted peaks in order, one point at a time, stopping at the first point below."""
+    P, r = ga.population, ga.config.niche_radius
+    idx = np.flatnonzero(ga._winner_mask())
+    cands = sorted((Peak(P.Z[i], P.Q[i], float(P.S[i])) for i in idx), key=lambda p: -p.S)
+    accepted, rows = [], 0
+    for c in cands:
+        if len(accepted) >= max_peaks:
+            break
+        dist = [float(np.max(np.abs(a.z - c.z))) for a in accepted]
+        if any(d < 3 * r and d < 1e-2 for d in dist):
+            continue
+        hill = False
+        for a, d in zip(accepted, dist, strict=True):
+            if hill or d >= 3 * r or d < 1e-2:
+                continue
+            hill = True
+            for f in (0.25, 0.5, 0.75):
+                _, S = ga._solve_S((c.z + f * (a.z - c.z))[None, :], c.q, ga._target)
+                rows += 1
+                if not S[0] >= c.S:
+                    hill = False
+                    break
+        if not hill:
+            accepted.append(c)
+    return rows
 
 
 def sequential_peaks(ga, max_peaks=8):
@@ -121,6 +168,7 @@ def test_compiled_peaks_equal_the_python_loop(setup, seed):
                 _peaks_and_rows(slow, max_peaks, merge),
             )
             assert len(a) == len(b) and ra <= rb
+            assert ra == (lazy_peaks_rows(fast, max_peaks) if merge else 0)
             for x, y in zip(a, b, strict=True):
                 assert np.array_equal(x.z, y.z) and np.array_equal(x.q, y.q) and x.S == y.S
             fewer += ra < rb
@@ -148,10 +196,40 @@ def test_compiled_hill_test_is_the_python_one_at_its_boundary(setup):
         _, S = ga._solve_S(P.Z[j] + frac * (P.Z[i] - P.Z[j]), P.Q[j], target)
         low = float(S.min())
         for S_j in (low, np.nextafter(low, np.inf), np.nextafter(low, -np.inf), -np.inf):
-            hill, _, flag = kp.same_hill(
+            hill, rows, flag = kp.same_hill(
                 P.Z[i], P.Z[j], P.Q[j], S_j, rp, sc, np.empty(k), np.empty(n)
             )
             assert not flag and hill == bool(np.all(S >= S_j)), (i, j, S_j)
+            below = np.flatnonzero(~(S >= S_j))
+            assert rows == (3 if hill else int(below[0]) + 1)
+
+
+def test_a_flagged_hill_test_hands_the_peaks_to_the_python_loop(setup, monkeypatch):
+    """A test point that needs the reference backend: the Python loop decides, and
+    only its rows are counted."""
+    from multipreview.ga import fused
+
+    scen, field = setup
+    fast, slow = _pair(field, seed=2)
+    for ga in (fast, slow):
+        ga.step(scen.path.target(0.0), generations=4)
+    monkeypatch.setattr(fused.kp, "hill_peaks", lambda *args: (2, 5, False))
+    (a, ra), (b, rb) = _peaks_and_rows(fast, 8), _peaks_and_rows(slow, 8)
+    assert ra == rb > 0 and len(a) == len(b) > 0
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(x.z, y.z) and x.S == y.S
+
+
+def test_peaks_take_a_count(setup):
+    from multipreview.errors import MultipreviewError
+
+    scen, field = setup
+    ga = GeneticAlgorithm(field, GAConfig(seed=1))
+    ga.step(scen.path.target(0.0))
+    assert ga.peaks(0) == [] and len(ga.peaks(1)) == 1
+    for bad in (-1, 2.5, True):
+        with pytest.raises(MultipreviewError, match="max_peaks"):
+            ga.peaks(bad)
 
 
 def test_compiled_peaks_take_the_python_loop_with_a_hill_cache(setup, monkeypatch):

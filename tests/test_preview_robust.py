@@ -101,6 +101,27 @@ def test_candidates_are_distinct_shapes_with_the_arm_s_basin_first(paper):
     assert np.all(np.abs(own.q - q) <= ctrl.reach + 1e-12)
 
 
+def test_a_stage_with_no_safe_candidate_is_empty_not_an_error(paper, monkeypatch):
+    """Every future target out of reach: no candidate has S > 0, the stages are empty."""
+    scen, _, state, _ = paper
+    ctrl = scen.controller("MultiPreview")
+    ctrl.prepare(state)
+    far = ctrl.path.target(0.0)
+    far = type(far)(far.position + 50.0, far.rotation)
+
+    class FarPath:  # the path, with every target 50 m away
+        def __getattr__(self, name):
+            return getattr(scen.path, name)
+
+        def target(self, t):
+            return far
+
+    monkeypatch.setattr(ctrl, "path", FarPath())
+    stages = ctrl.stages(state)
+    assert len(stages) == 3 and all(not s.candidates for s in stages)
+    assert not ctrl.select(state, stages).found
+
+
 def test_unique_shapes_keep_the_first_of_each_shape():
     rng = np.random.default_rng(0)
     base = rng.normal(size=(3, 4, 3))

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from multipreview.preview.sequence import select_sequence
 
 
@@ -61,3 +64,43 @@ def test_each_move_is_asked_at_most_once_and_lazily():
     select_sequence(stages, predicate(unsafe={(2, 0, 0)}, log=log))
     assert len(log) == len(set(log))
     assert len(log) < 3 + 9 + 9  # the best sequences are tried first
+
+
+def _brute_force(stage_S, unsafe):
+    """Every sequence of positive members, longest then best sum (summed left to right)
+    then smallest indices, the first whose moves are all safe."""
+    import itertools
+
+    def total(seq):
+        out = 0.0
+        for k, j in enumerate(seq):
+            out = out + stage_S[k][j]
+        return out
+
+    positive = [[j for j, s in enumerate(S) if s > 0] for S in stage_S]
+    for depth in range(len(stage_S), 0, -1):
+        for seq in sorted(itertools.product(*positive[:depth]), key=lambda q: (-total(q), q)):
+            if all((k, seq[k - 1] if k else -1, j) not in unsafe for k, j in enumerate(seq)):
+                return seq, total(seq)
+    return (), float("-inf")
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    stage_S=st.lists(
+        st.lists(
+            st.sampled_from([-1.0, 0.0, 0.1, 0.2, 0.3, 0.7, 1.0 / 3.0]), min_size=0, max_size=4
+        ),
+        min_size=1,
+        max_size=3,
+    ),
+    data=st.data(),
+)
+def test_selection_is_the_brute_force_choice(stage_S, data):
+    """Ties (repeated values) included: the same indices and the same sum, bit for bit."""
+    moves = [(k, a, b) for k in range(len(stage_S)) for a in range(-1 if k == 0 else 0,
+             len(stage_S[k - 1]) if k else 0) for b in range(len(stage_S[k]))]  # fmt: skip
+    unsafe = set(data.draw(st.lists(st.sampled_from(moves), max_size=6))) if moves else set()
+    got = select_sequence(stage_S, predicate(unsafe))
+    want = _brute_force(stage_S, unsafe)
+    assert got.indices == tuple(want[0]) and got.total == want[1]

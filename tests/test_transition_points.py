@@ -76,7 +76,7 @@ def test_compiled_points_equal_python(checks):
         Qb, db = slow._solve(f, q_a, q_b, t_a, t_b)
         assert np.array_equal(da, db, equal_nan=True)
         ok = np.isfinite(db)
-        assert np.array_equal(Qa[ok], Qb[ok])
+        assert np.array_equal(Qa, Qb)  # failed points too: the same last iterate
         retried += slow.rows - rows > f.size
         blocked += not ok.all()
     assert retried >= 1 and blocked >= 1, (scen.name, retried, blocked)

@@ -737,6 +737,7 @@ def load_robot(
             geometry, or a chain with joints other than 1-DoF revolute/prismatic.
         FrameError: unknown hand frame.
     """
+    _check_mesh_mode(meshes)
     path, default_hand = _resolve(spec)
     if hand is not None and not (isinstance(hand, str) and hand):
         raise FrameError(f"{path}: hand must be a frame name, got {hand!r}")
@@ -752,6 +753,36 @@ def load_robot(
     else:
         urdf = read_utf8(path, "URDF file")
     return robot_from_urdf(urdf, hand=hand or default_hand or None, source=path, meshes=meshes)
+
+
+def _package_dirs(path: Path | None) -> list[str]:
+    """Folders searched for ``package://`` meshes.
+
+    The file's folder and its parent, and example-robot-data's share folder when installed.
+    """
+    dirs = [] if path is None else [str(path.parent.resolve()), str(path.parent.parent.resolve())]
+    with contextlib.suppress(ModelLoadError):
+        dirs.append(str(erd_robots_dir().parent.parent))
+    return dirs
+
+
+def _hand_frame(model: pin.Model, hand: str | None, where: str) -> str:
+    """The hand frame's name (default: the model's last frame).
+
+    Raises:
+        FrameError: unknown frame (the message lists the model's frames).
+    """
+    name = hand or model.frames[len(model.frames) - 1].name
+    if not model.existFrame(name):
+        frames = [f.name for f in model.frames]
+        raise FrameError(f"{where}: unknown hand frame {name!r}; frames are: {choices(frames)}")
+    return name
+
+
+def _check_mesh_mode(meshes: object) -> None:
+    """Raises: ModelLoadError: ``meshes`` is not one of :data:`MESH_MODES`."""
+    if meshes not in MESH_MODES:
+        raise ModelLoadError(f"meshes must be one of {choices(MESH_MODES)}, got {meshes!r}")
 
 
 def robot_from_urdf(
@@ -778,23 +809,11 @@ def robot_from_urdf(
     """
     if not isinstance(urdf, str) or not urdf.strip():
         raise ModelLoadError(f"URDF text must be a non-empty string, got {urdf!r:.80}")
-    if meshes not in MESH_MODES:
-        raise ModelLoadError(f"meshes must be one of {choices(MESH_MODES)}, got {meshes!r}")
+    _check_mesh_mode(meshes)
     path = Path(source) if source is not None else None
     where = str(path) if path is not None else "URDF text"
-    package_dirs = []
-    if path is not None:
-        package_dirs = [str(path.parent.resolve()), str(path.parent.parent.resolve())]
-    with contextlib.suppress(ModelLoadError):  # meshes of example-robot-data, when installed
-        package_dirs.append(str(erd_robots_dir().parent.parent))
-    model, collision, visual = _build_models(urdf, where, package_dirs)
-
-    hand_name = hand or model.frames[len(model.frames) - 1].name
-    if not model.existFrame(hand_name):
-        frames = [f.name for f in model.frames]
-        raise FrameError(
-            f"{where}: unknown hand frame {hand_name!r}; frames are: {choices(frames)}"
-        )
+    model, collision, visual = _build_models(urdf, where, _package_dirs(path))
+    hand_name = _hand_frame(model, hand, where)
     chain = _serial_chain(model, int(model.getFrameId(hand_name)))
     if not chain:
         raise ModelLoadError(f"{where}: hand frame {hand_name!r} is not moved by any joint")

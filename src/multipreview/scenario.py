@@ -348,14 +348,7 @@ def parse_scenario(data: Mapping[str, Any], source: Path, text: str = "") -> Sce
     guess = np.radians(
         vector(guess_raw, len(guess_raw), f"{f}: [task].initial_guess_deg", ScenarioError)
     )
-    trusted = robot.get("trusted", False)
-    if not isinstance(trusted, bool):
-        raise ScenarioError(f"{f}: [robot].trusted: expected true or false, got {trusted!r}")
-    meshes = robot.get("meshes", "hulls")
-    if meshes not in MESH_MODES:
-        raise ScenarioError(
-            f"{f}: [robot].meshes: expected one of {choices(MESH_MODES)}, got {meshes!r}"
-        )
+    trusted, meshes = _robot_options(robot, f)
     scene_file = str(_get(scene, "file", f"{f}: [scene]"))
     if scene_file not in builtin_scenes():
         scene_file = str((source.parent / scene_file).resolve())
@@ -380,6 +373,23 @@ def parse_scenario(data: Mapping[str, Any], source: Path, text: str = "") -> Sce
     )
     _check_parts(scen, f)
     return scen
+
+
+def _robot_options(robot: Mapping[str, Any], f: str) -> tuple[bool, str]:
+    """``[robot].trusted`` and ``[robot].meshes``, checked.
+
+    Raises:
+        ScenarioError: not a bool, or not one of the mesh modes (the valid ones listed).
+    """
+    trusted = robot.get("trusted", False)
+    if not isinstance(trusted, bool):
+        raise ScenarioError(f"{f}: [robot].trusted: expected true or false, got {trusted!r}")
+    meshes = robot.get("meshes", "hulls")
+    if meshes not in MESH_MODES:
+        raise ScenarioError(
+            f"{f}: [robot].meshes: expected one of {choices(MESH_MODES)}, got {meshes!r}"
+        )
+    return trusted, str(meshes)
 
 
 def _check_parts(scen: Scenario, f: str) -> None:

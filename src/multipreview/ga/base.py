@@ -52,16 +52,19 @@ class GAConfig:
             crossed: the child is a mutated copy of the first (mating restriction,
             so that children do not land in the gaps between peaks).
         seed: random seed; the same seed gives the same run.
-        fused: run a generation and the climbs in compiled kernels when the GA uses
-            the default operators on a fast evaluator (bit for bit the Python path;
-            see :mod:`multipreview.ga.fused`); False forces the Python path.
+        fused: run a generation, the climbs and the peaks in compiled kernels when the
+            GA uses the default operators on a fast evaluator (bit for bit the Python
+            path, except that the compiled peaks solve fewer hill-test rows: the work
+            counters differ; see :mod:`multipreview.ga.fused`); False forces the
+            Python path.
         child_iterations: Newton cap for the chart solves of a generation's children
             and immigrants (None: ``ik_iterations``). A lower cap makes hopeless
             rows cheaper but can turn a slow convergence into an infeasible child,
             so it changes runs: off by default.
         hill_cache: a work budget: keep each hill-valley verdict of :meth:`peaks`
             for this many generations and reuse it while both peaks keep their genes
-            exactly (the verdict was found at the target of then; 0: off).
+            exactly (the verdict was found at the target of then; 0: off). On, the
+            peaks take the Python loop (the compiled peaks keep no cache).
     """
 
     population: int = 64
@@ -418,17 +421,24 @@ class GeneticAlgorithm:
         one per test). The peaks are the same; the compiled path solves fewer rows.
 
         Args:
-            max_peaks: at most this many.
+            max_peaks: at most this many (an int >= 0).
             polish: climb each winner to its local optimum first (pattern search on
                 the genes, a few dozen evaluations each) and merge those that meet.
                 Without it (the real-time use) the lesser niches are representatives,
                 not yet optima.
-            merge: run the hill-valley test (3 evaluations per pair of nearby winners).
+            merge: run the hill-valley test (3 evaluations per pair of nearby winners; 1-3
+                on the compiled path, which stops at the first point below).
                 Without it, points on the slopes of one peak crowd the list (a preview
                 controller then misses the reachable peaks further down).
         """
+        if (
+            isinstance(max_peaks, bool)
+            or not isinstance(max_peaks, int | np.integer)
+            or max_peaks < 0
+        ):
+            raise MultipreviewError(f"peaks: max_peaks must be an int >= 0, got {max_peaks!r}")
         P, target = self.population, self._target
-        if P is None or target is None:
+        if P is None or target is None or max_peaks == 0:
             return []
         cands = self._candidates(P, target, polish)
         accepted: Sequence[int] | None = None

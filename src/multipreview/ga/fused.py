@@ -1,11 +1,15 @@
-"""The GA's compiled paths: a whole generation and the pattern-search climb in kernels.
+"""The GA's compiled paths: a whole generation, the pattern-search climb and the peaks.
 
 Used by :class:`~multipreview.ga.base.GeneticAlgorithm` when it runs the default
 operators and fitness on a :class:`~multipreview.evaluator.fast.FastEvaluator` whose
 scene needs no Coal pairs (and fewer than 8 intermediate links: the kernels sum the
 volumes in numpy's order only for those). The random numbers are drawn here with
 the GA's numpy Generator in the Python operators' order, so results are bit for bit
-those of the Python path (``tests/test_fused.py``).
+those of the Python path (``tests/test_fused.py``). The peaks are the Python loop's
+too, with fewer rows solved (each hill test is evaluated when it is read, and stops
+at its first point below), so the work counters differ from the Python path's. When
+a kernel meets a row that needs the reference backend it returns None and the caller
+redoes the work in Python; the rows the kernel solved before are then not counted.
 """
 
 from __future__ import annotations

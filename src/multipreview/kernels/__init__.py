@@ -20,6 +20,10 @@ chunk, never as numbered tuples. Outside this package only
 :class:`multipreview.chart.FastChart`, :mod:`multipreview.evaluator.fast`,
 :mod:`multipreview.preview.compiled` and the GA's thin wrappers call kernels.
 
+Every kernel is compiled with ``nogil=True``: called from Python it releases the
+GIL, so that a thread (the split's previewer, :mod:`multipreview.preview.threaded`)
+runs beside it.
+
 Kernels that allocate nothing (every per-row kernel and its helpers) are compiled
 with :data:`NO_NRT`: without numba's reference counting. Each array taken out of a
 NamedTuple otherwise costs an atomic increment and decrement, and per row these

@@ -94,7 +94,7 @@ class AmsipScratch(NamedTuple):
     ds: DistanceScratch
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def amsip_scratch(n, m):
     """An :class:`AmsipScratch` for n joints and m task rows (uninitialised)."""
     kd = max(n - m, 1)
@@ -111,7 +111,7 @@ def amsip_scratch(n, m):
     )
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def task_jacobians(tips, pw, aw, prismatic, rows, J, col):
     """``J[i, :, j]``: task rows of tip i's Jacobian column j, zero for j > i (Eq. 5)."""
     n, m = J.shape[0], J.shape[1]
@@ -126,7 +126,7 @@ def task_jacobians(tips, pw, aw, prismatic, rows, J, col):
                 J[i, r, j] = col[rows[r]]
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def hand_null_space(J, A, Qm, v):
     """N = ``Qm[:, m:]`` for the hand's ``J_n = J[n-1]`` (Eq. 17); True if J_n is near-singular."""
     n, m = J.shape[0], J.shape[1]
@@ -137,7 +137,7 @@ def hand_null_space(J, A, Qm, v):
     return dmin <= 1e-6 * max(1.0, dmax)
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _avoidance_matrix(i, J, Qm, B):
     """``B = J_i N`` (Eq. 24), the columns j <= i of J_i only."""
     m = J.shape[1]
@@ -150,7 +150,7 @@ def _avoidance_matrix(i, J, Qm, B):
             B[r, c] = s
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _rank_and_sort(sig, kd):
     """Rank of sorted-descending ``sig[:kd]`` at tolerance ``RANK_RTOL max(1, sigma_max)``.
 
@@ -179,7 +179,7 @@ def _rank_and_sort(sig, kd):
     return rank, flag
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def link_volume(i, J, Qm, B, sig, g, closed_form):
     """Rank and volume of link i's avoidance ellipsoid (Eq. 24-26); returns (rank, vol, flag).
 
@@ -199,7 +199,7 @@ def link_volume(i, J, Qm, B, sig, g, closed_form):
     return rank, (vol if g > 0 else 0.0), flag
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def evaluate_row(q, prob, sc, ranks_out, vol_out, dist_out):
     """Evaluate one configuration q [rad]; return True if it needs the reference backend.
 
@@ -220,7 +220,7 @@ def evaluate_row(q, prob, sc, ranks_out, vol_out, dist_out):
     return flag
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def evaluate_range(start, stop, Q, prob, ranks, vols, dists, flags):
     """:func:`evaluate_row` for rows ``start:stop`` of Q."""
     sc = amsip_scratch(Q.shape[1], prob.rows.shape[0])
@@ -228,13 +228,13 @@ def evaluate_range(start, stop, Q, prob, ranks, vols, dists, flags):
         flags[k] = evaluate_row(Q[k], prob, sc, ranks[k], vols[k], dists[k])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def evaluate_serial(Q, prob, ranks, vols, dists, flags):
     """Evaluate every row of ``Q (N, n)`` on the calling thread into ``(N, n - 1)`` outputs."""
     evaluate_range(0, Q.shape[0], Q, prob, ranks, vols, dists, flags)
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def evaluate_parallel(Q, prob, ranks, vols, dists, flags, n_chunks):
     """:func:`evaluate_serial` in ``n_chunks`` chunks of rows over numba's threads."""
     N = Q.shape[0]

@@ -87,7 +87,7 @@ class ChartScratch(NamedTuple):
     trial: NDArray[np.float64]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def chart_scratch(n, m):
     """A :class:`ChartScratch` for n joints and m task rows (uninitialised)."""
     return ChartScratch(
@@ -106,7 +106,7 @@ def chart_scratch(n, m):
     )
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def task_residual(q, prob, p_d, R_d, sc, r):
     """Hand error in the task rows into ``r`` (as ``chart.task_residual``).
 
@@ -139,7 +139,7 @@ def task_residual(q, prob, p_d, R_d, sc, r):
     return math.sqrt(norm), theta
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def residual_jacobian(prob, theta, sc):
     """``sc.Jr``: Jacobian of the task residual on the free joints at the kinematics in sc.
 
@@ -163,7 +163,7 @@ def residual_jacobian(prob, theta, sc):
             sc.Jr[k, c] = full[rows[k]]
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def newton_step(sc):
     """``sc.step = -Jr^-1 r`` capped at 0.5 rad (norm); False if Jr is singular."""
     m = sc.r.shape[0]
@@ -182,7 +182,7 @@ def newton_step(sc):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def line_search(q, norm, prob, p_d, R_d, sc):
     """Backtracking along ``sc.step`` (alpha = 1, 1/2, ... > 1e-4), clipped to the limits.
 
@@ -210,7 +210,7 @@ def line_search(q, norm, prob, p_d, R_d, sc):
     return False, norm, 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _start(q, z, prob):
     """Set the redundant joints to z and clip the free ones; False if z is outside the limits."""
     red, free, lower, upper = prob.red, prob.free, prob.lower, prob.upper
@@ -224,7 +224,7 @@ def _start(q, z, prob):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _failure_status(q, prob):
     """JOINT_LIMIT when a free joint sits on a limit (Newton stalled there), else NO_CONVERGENCE."""
     free, lower, upper = prob.free, prob.lower, prob.upper
@@ -235,7 +235,7 @@ def _failure_status(q, prob):
     return NO_CONVERGENCE
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def chart_newton(q, z, prob, p_d, R_d, max_iter, sc):
     """One chart solve in place on the warm start q (as ``chart._newton``).
 
@@ -263,7 +263,7 @@ def chart_newton(q, z, prob, p_d, R_d, max_iter, sc):
     return _failure_status(q, prob), norm, used
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def chart_range(start, stop, Q, Z, prob, P, R, max_iter, status, residual, iterations):
     """Chart solves of rows ``start:stop`` (in place on Q, the warm starts)."""
     sc = chart_scratch(Q.shape[1], prob.rows.shape[0])
@@ -274,7 +274,7 @@ def chart_range(start, stop, Q, Z, prob, P, R, max_iter, status, residual, itera
         iterations[k] = it
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def chart_batch_serial(Q, Z, prob, P, R, status, residual, iterations):
     """Chart solves for every row on this thread (in place on Q, the warm starts).
 
@@ -285,7 +285,7 @@ def chart_batch_serial(Q, Z, prob, P, R, status, residual, iterations):
     chart_range(0, Q.shape[0], Q, Z, prob, P, R, prob.max_iter, status, residual, iterations)
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def chart_batch_parallel(Q, Z, prob, P, R, status, residual, iterations, n_chunks):
     """:func:`chart_batch_serial` in ``n_chunks`` chunks of rows over numba's threads."""
     N = Q.shape[0]

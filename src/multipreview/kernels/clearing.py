@@ -7,7 +7,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _niche_of(Z, winners, nw, i, radius):
     """Index in ``winners[:nw]`` of the first winner within ``radius`` of row i, or -1."""
     k = Z.shape[1]
@@ -20,7 +20,7 @@ def _niche_of(Z, winners, nw, i, radius):
     return -1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def clearing_kernel(Z, fitness, order, radius, capacity, keep):
     """Clearing of genes ``Z (P, k)`` [rad] visited in ``order`` (best first) into ``keep``.
 

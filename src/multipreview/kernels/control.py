@@ -94,7 +94,7 @@ class LawProblem(NamedTuple):
     limit_margin: float
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _column_dot(v, A, j, c):
     """``v . A[j:, c]``."""
     acc = 0.0
@@ -103,7 +103,7 @@ def _column_dot(v, A, j, c):
     return acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _passive_lstsq(E, e, passive):
     """Least squares on the passive columns of E, zero elsewhere (Householder QR).
 
@@ -138,7 +138,7 @@ def _passive_lstsq(E, e, passive):
     return s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _interpolate(x, s, passive, tol):
     """Lawson-Hanson's inner step: move x towards s until a passive entry hits 0."""
     alpha = 2.0
@@ -152,7 +152,7 @@ def _interpolate(x, s, passive, tol):
             x[j] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def nnls(E, e, maxiter):
     """``argmin |E u - e|`` over ``u >= 0`` (Lawson and Hanson's active set); ``(u, ok)``.
 
@@ -185,7 +185,7 @@ def nnls(E, e, maxiter):
         w = E.T @ (e - E @ u)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def least_change(A, b, z):
     """As ``preview.base.least_change``: the nearest x to z with ``A x >= b``; ``(x, status)``.
 
@@ -217,7 +217,7 @@ def least_change(A, b, z):
     return x, 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def soft_change(H, c, S, sb, w, z):
     """As ``preview.base.soft_change`` with the soft levels stacked: ``(x, status)``.
 
@@ -252,7 +252,7 @@ def soft_change(H, c, S, sb, w, z):
     return u[:k], status
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _dot(x, y, start, stop):
     """``x[start:stop] . y[start:stop]``."""
     acc = 0.0
@@ -261,7 +261,7 @@ def _dot(x, y, start, stop):
     return acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _svd_pinv(J):
     """``J^+`` with the rank tolerance of ``kinematics.pinv`` (SVD)."""
     U, s, Vt = np.linalg.svd(J, full_matrices=False)
@@ -273,7 +273,7 @@ def _svd_pinv(J):
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _pinv(J):
     """``J^+`` of a wide ``J (m, n)``: ``J^T (J J^T)^-1`` by Cholesky, or the SVD's.
 
@@ -307,7 +307,7 @@ def _pinv(J):
     return X
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def hand_part(q, linear, p_d, R_d, prob, sc):
     """``(J_n^+ dr_nd, P)``: the hand part [rad/s] and the null-space projector.
 
@@ -328,7 +328,7 @@ def hand_part(q, linear, p_d, R_d, prob, sc):
     return Jp @ r, np.eye(n) - Jp @ Jn
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _potential(d, d_s):
     """``phi(d)`` (as ``potential.link_potential``: NaN and deep penetrations clamped)."""
     di = -1.0 if math.isnan(d) else max(d, -1.0)
@@ -336,7 +336,7 @@ def _potential(d, d_s):
     return -1000.0 * gap * gap + 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def frames_at(q, prob):
     """The kinematics (:class:`~multipreview.kernels.kinematics.Frames`) at q [rad]."""
     fr = frames_scratch(q.size)
@@ -344,7 +344,7 @@ def frames_at(q, prob):
     return fr
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def potentials(fr, prob):
     """``(L,)`` link potentials ``phi_i`` of the configuration whose frames are ``fr``."""
     d = np.empty(prob.n_links)
@@ -354,7 +354,7 @@ def potentials(fr, prob):
     return d
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def potential_gradient(q, links, prob):
     """``(L, n)``: ``dphi_i/dq`` of the ``links`` (central differences, step h; 0 elsewhere).
 
@@ -381,7 +381,7 @@ def potential_gradient(q, links, prob):
     return G / (2.0 * prob.h)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def potential_rows(q, fr, P, dq_task, vm, prob):
     """The potential barrier's rows ``(A, rate, hand)``, one per link with ``phi_i < 0``.
 
@@ -406,7 +406,7 @@ def potential_rows(q, fr, P, dq_task, vm, prob):
     return A, rate[keep], G @ dq_task
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def limit_rows(q, P, dq_task, vm, prob):
     """The joint-limit barrier's rows ``(A, rate, hand)`` (none with K_l = 0).
 
@@ -424,7 +424,7 @@ def limit_rows(q, P, dq_task, vm, prob):
     return A, rate[keep], (sign * dq_task)[keep]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _null_speed_scale(dq_task, dq_null, vmax):
     """As ``preview.base.null_speed_scale``."""
     s = 1.0
@@ -435,12 +435,12 @@ def _null_speed_scale(dq_task, dq_null, vmax):
     return max(0.0, s)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _finite(A, b):
     return np.all(np.isfinite(A)) and np.all(np.isfinite(b))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def barrier_change(q, fr, v, P, dq_task, prob):
     """``v_z`` changed least under the speed limits and the barriers (``Controller.barriers``).
 
@@ -475,7 +475,7 @@ def barrier_change(q, fr, v, P, dq_task, prob):
     return soft_change(H, c, S, sb, w, np.ascontiguousarray(v[red]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def control_law(q, q_ref, linear, p_d, R_d, prob, dq_task, dq_null):
     """One period of the law into ``dq_task, dq_null`` [rad/s]; returns the status bits.
 

@@ -48,7 +48,7 @@ class DistanceScratch(NamedTuple):
     tsort: NDArray[np.float64]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def distance_scratch():
     """A :class:`DistanceScratch` (uninitialised)."""
     return DistanceScratch(
@@ -63,12 +63,12 @@ def distance_scratch():
     )
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _clamp01(x: float) -> float:
     return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def point_box_sdf(x0: float, x1: float, x2: float, h: np.ndarray) -> float:
     """Signed distance of point x to the centred box of half sizes h [m]."""
     q0 = abs(x0) - h[0]
@@ -80,7 +80,7 @@ def point_box_sdf(x0: float, x1: float, x2: float, h: np.ndarray) -> float:
     return outside + inside
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _point_box_dist2(x0: float, x1: float, x2: float, h0: float, h1: float, h2: float) -> float:
     e0 = abs(x0) - h0
     e1 = abs(x1) - h1
@@ -95,7 +95,7 @@ def _point_box_dist2(x0: float, x1: float, x2: float, h0: float, h1: float, h2: 
     return s
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _axis_terms(a: float, d: float, h: float, tm: float) -> tuple[float, float]:
     """One axis's part of the squared distance's quadratic on an interval: (d^2, d (a -+ h)).
 
@@ -110,7 +110,7 @@ def _axis_terms(a: float, d: float, h: float, tm: float) -> tuple[float, float]:
     return 0.0, 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _face_breakpoints(a, d0, d1, d2, h, ts):
     """Sorted parameters in (0, 1) where a + t d crosses a face plane, framed by 0 and 1.
 
@@ -134,7 +134,7 @@ def _face_breakpoints(a, d0, d1, d2, h, ts):
     return nt + 1
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _outside_distance2(a, d0, d1, d2, h, ts, nt):
     """Minimum squared distance of the segment to the box (0 if it enters it).
 
@@ -161,7 +161,7 @@ def _outside_distance2(a, d0, d1, d2, h, ts, nt):
     return best
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _inside_sdf(a, b, d0, d1, d2, h):
     """Minimum over the segment of the box's SDF where the segment touches or enters the box.
 
@@ -186,7 +186,7 @@ def _inside_sdf(a, b, d0, d1, d2, h):
     return best
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def segment_box_sdf(a: np.ndarray, b: np.ndarray, h: np.ndarray, ts: np.ndarray) -> float:
     """Signed distance from segment [a, b] to a centred axis-aligned box of half sizes h.
 
@@ -204,7 +204,7 @@ def segment_box_sdf(a: np.ndarray, b: np.ndarray, h: np.ndarray, ts: np.ndarray)
     return _inside_sdf(a, b, d0, d1, d2, h)
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _point_segment2(
     x0: float, x1: float, x2: float, p: np.ndarray, d0: float, d1: float, d2: float, dd: float
 ) -> float:
@@ -215,7 +215,7 @@ def _point_segment2(
     return e0 * e0 + e1 * e1 + e2 * e2
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _closest_parameters(a, e, f, c, bb):
     """Ericson's closest-point parameters (s, t) of two segments from their dot products."""
     eps = 1e-300
@@ -235,7 +235,7 @@ def _closest_parameters(a, e, f, c, bb):
     return s, t
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
     """Distance between segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection)."""
     d10, d11, d12 = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
@@ -259,7 +259,7 @@ def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarr
     return math.sqrt(best)
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def point_cylinder_sdf(x0: float, x1: float, x2: float, r: float, hl: float) -> float:
     """Signed distance [m] from a point to the solid cylinder of radius r, half length hl on z."""
     dr = math.sqrt(x0 * x0 + x1 * x1) - r
@@ -270,7 +270,7 @@ def point_cylinder_sdf(x0: float, x1: float, x2: float, r: float, hl: float) -> 
     return math.sqrt(dr * dr + dz * dz)
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _cylinder_sdf_at(a, b, t, r, hl):
     """:func:`point_cylinder_sdf` at the point ``a + t (b - a)`` of the segment."""
     return point_cylinder_sdf(
@@ -278,7 +278,7 @@ def _cylinder_sdf_at(a, b, t, r, hl):
     )
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def segment_cylinder_sdf(a: np.ndarray, b: np.ndarray, r: float, hl: float) -> float:
     """Minimum over segment [a, b] of the centred z-cylinder's signed distance [m].
 
@@ -305,7 +305,7 @@ def segment_cylinder_sdf(a: np.ndarray, b: np.ndarray, r: float, hl: float) -> f
     return min(fu, fv, ends)
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _place(Rw, pw, j, local, cc, out):
     """``out = p_j + R_j local[cc]``: a point fixed in joint frame j, in the world [m]."""
     for r in range(3):
@@ -317,7 +317,7 @@ def _place(Rw, pw, j, local, cc, out):
         )
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def capsule_distance(prob, Rw, pw, ds, cc):
     """Signed distance [m] of link capsule ``cc`` to the analytic obstacles (+inf: none).
 
@@ -363,7 +363,7 @@ def capsule_distance(prob, Rw, pw, ds, cc):
     return best
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def link_distances(prob, Rw, pw, ds, dist_out):
     """Each intermediate link's signed distance to the analytic obstacles into ``dist_out``.
 
@@ -377,7 +377,7 @@ def link_distances(prob, Rw, pw, ds, dist_out):
         dist_out[li] = min(dist_out[li], capsule_distance(prob, Rw, pw, ds, cc))
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def some_link_distances(prob, Rw, pw, ds, links, dist_out):
     """:func:`link_distances` of the links where ``links`` is True; the others untouched."""
     for i in range(dist_out.shape[0]):

@@ -53,7 +53,7 @@ class RowScratch(NamedTuple):
     dists: NDArray[np.float64]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def row_scratch(n, m_chart, m_amsip):
     """A :class:`RowScratch` for n joints, m_chart chart and m_amsip evaluator task rows."""
     return RowScratch(
@@ -65,7 +65,7 @@ def row_scratch(n, m_chart, m_amsip):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def solve_one(q, z, rp, sc):
     """:func:`solve_row` of a configuration that is a warm start only (``known`` NaN).
 
@@ -78,7 +78,7 @@ def solve_one(q, z, rp, sc):
     return s, fl
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def evaluation_value(q, vols, dists, safety, lower, upper):
     """S of one evaluated row (as ``Evaluator._values``): AMSI times the potential factor.
 
@@ -98,7 +98,7 @@ def evaluation_value(q, vols, dists, safety, lower, upper):
     return S
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _same(a, b):
     """Whether two vectors are equal element for element (a loop: no generators here)."""
     for j in range(a.shape[0]):  # noqa: SIM110
@@ -107,7 +107,7 @@ def _same(a, b):
     return True
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def solve_row(q, z, cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, dists, known):
     """Chart solve of one row in place on q, then S where it converged.
 
@@ -130,7 +130,7 @@ def solve_row(q, z, cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, d
     return evaluation_value(q, vols, dists, safety, cp.lower, cp.upper), st, res, it, flag
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, known, out):
     """:func:`solve_row` for rows ``start:stop`` (in place on Q, the warm starts).
 
@@ -146,7 +146,7 @@ def field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, known, out):
         S[k], status[k], residual[k], iterations[k], flags[k] = s, st, res, it, fl
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def field_rows(Q, Z, cp, P, R, max_iter, ap, safety, known, out):
     """:func:`solve_row` for every row (in place on Q, the warm starts), on this thread.
 
@@ -155,7 +155,7 @@ def field_rows(Q, Z, cp, P, R, max_iter, ap, safety, known, out):
     field_range(0, Q.shape[0], Q, Z, cp, P, R, max_iter, ap, safety, known, out)
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def field_rows_parallel(
     Q, Z, cp, P, R, max_iter, ap, safety, known, S, status, residual, iterations, flags, n_chunks
 ):
@@ -167,7 +167,7 @@ def field_rows_parallel(
         field_range(start, stop, Q, Z, cp, P, R, max_iter, ap, safety, known, out)
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def _best(St):
     """Index of the first largest value (``np.argmax`` order)."""
     i = 0
@@ -177,7 +177,7 @@ def _best(St):
     return i
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def climb(z, q, S, h, dirs, lower, upper, rp, Zt, Qt, St):
     """Pattern search in place on the peak ``z (k,), q (n,)`` with value S (``GA._climb``).
 

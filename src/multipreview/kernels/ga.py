@@ -62,7 +62,7 @@ class Operators(NamedTuple):
     upper: NDArray[np.float64]
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def _tournament(fitness, draws):
     """The first of the drawn indices with the largest fitness (``np.argmax`` order)."""
     best = draws[0]
@@ -72,7 +72,7 @@ def _tournament(fitness, draws):
     return best
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def _max_dist(x, y):
     """Max-norm distance of two gene vectors [rad]."""
     d = 0.0
@@ -81,7 +81,7 @@ def _max_dist(x, y):
     return d
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def _child(c, a, b, PZ, dr, op, out):
     """Child c of parents a, b into ``out (k,)``: BLX-alpha, kept copy, mutation, clip."""
     for g in range(PZ.shape[1]):
@@ -99,7 +99,7 @@ def _child(c, a, b, PZ, dr, op, out):
         out[g] = min(max(x, op.lower[g]), op.upper[g])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def children(PZ, PQ, known_P, shared, dr, op, Z, Q0, known):
     """The children (rows ``0:C`` of ``Z``, ``Q0``): genes and the nearer parent's solution.
 
@@ -119,7 +119,7 @@ def children(PZ, PQ, known_P, shared, dr, op, Z, Q0, known):
         known[c] = known_P[w]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def immigrants(PZ, PQ, PS, known_P, dr, home, start, Z, Q0, known):
     """The immigrants (rows ``start:`` of ``Z``, ``Q0``) and their warm starts.
 
@@ -148,7 +148,7 @@ def immigrants(PZ, PQ, PS, known_P, dr, home, start, Z, Q0, known):
             r += 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def new_rows(PZ, PQ, PS, known_P, shared, dr, op, home, Z, Q0, known):
     """Children then immigrants into ``Z, Q0`` (genes and warm starts), unsolved.
 
@@ -160,7 +160,7 @@ def new_rows(PZ, PQ, PS, known_P, shared, dr, op, home, Z, Q0, known):
     immigrants(PZ, PQ, PS, known_P, dr, home, dr.ia.shape[0], Z, Q0, known)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def offspring_rows(PZ, PQ, PS, known_P, shared, dr, op, home, fld, Z, Q, known, out):
     """One generation's new rows: children and immigrants, their chart solves and S.
 

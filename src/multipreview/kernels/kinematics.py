@@ -37,7 +37,7 @@ class Frames(NamedTuple):
     rot: NDArray[np.float64]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def frames_scratch(n):
     """A :class:`Frames` for an n-joint chain (uninitialised)."""
     return Frames(
@@ -50,7 +50,7 @@ def frames_scratch(n):
     )
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def axis_rotation(u0, u1, u2, angle, rot):
     """Rodrigues' formula: ``rot = Rot(u, angle)`` for a unit axis u, angle [rad]."""
     ct = math.cos(angle)
@@ -67,7 +67,7 @@ def axis_rotation(u0, u1, u2, angle, rot):
     rot[2, 2] = ct + u2 * u2 * vt
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _joint_placement(j, R_par, p_par, Rw, pw, R0):
     """``R0 = R_{j-1} R_par_j`` and ``p_j = p_{j-1} + R_{j-1} p_par_j`` (joint j at zero)."""
     for r in range(3):
@@ -88,7 +88,7 @@ def _joint_placement(j, R_par, p_par, Rw, pw, R0):
             pw[j, r] = s
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, tips, R0, rot):
     """Joint frames ``Rw, pw``, world joint axes ``aw`` and link tips ``tips`` at ``q`` [rad].
 
@@ -121,7 +121,7 @@ def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, 
             )
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def chain_frames(q, chain, fr):
     """:func:`forward_kinematics` of ``chain`` (fields as ModelArrays) into ``fr`` (Frames)."""
     forward_kinematics(
@@ -140,7 +140,7 @@ def chain_frames(q, chain, fr):
     )
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def jacobian_column(tips, pw, aw, prismatic, i, j, col):
     """Column j of the world-aligned 6-row Jacobian of tip i into ``col`` (j <= i; Eq. 5).
 
@@ -160,7 +160,7 @@ def jacobian_column(tips, pw, aw, prismatic, i, j, col):
         col[3], col[4], col[5] = aw[j, 0], aw[j, 1], aw[j, 2]
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def _log3_near_pi(E, c, theta, v0, v1, v2, w):
     """log3 for theta near pi: the axis from the symmetric part, signs from the skew part."""
     for k in range(3):
@@ -180,7 +180,7 @@ def _log3_near_pi(E, c, theta, v0, v1, v2, w):
                 w[o] = -w[o]
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def log3(E, w):
     """Rotation vector ``w`` [rad] of the rotation E (as ``pinocchio.log3``); returns theta."""
     tr = E[0, 0] + E[1, 1] + E[2, 2]
@@ -200,7 +200,7 @@ def log3(E, w):
     return theta
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def jlog3(theta, w, out):
     """``pinocchio.Jlog3``: derivative of log3 for a right perturbation, at ``w = log3(E)``.
 

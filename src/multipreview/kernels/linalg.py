@@ -10,7 +10,7 @@ from numba import njit
 from multipreview.kernels import NO_NRT
 
 
-@njit(cache=True, error_model="numpy", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def solve_square(A, b, x):
     """Solve ``A x = b`` (A is destroyed) by Gaussian elimination with partial pivoting.
 
@@ -47,7 +47,7 @@ def solve_square(A, b, x):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _householder_apply(A, Qm, v, kk, n, m, vn2):
     """Apply the reflector ``I - 2 v v^T / |v|^2`` to A's columns kk.. and Qm's columns kk.."""
     for b in range(kk, m):
@@ -66,7 +66,7 @@ def _householder_apply(A, Qm, v, kk, n, m, vn2):
             Qm[a, c] -= f * v[c]
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def householder_null_space(A, Qm, v):
     """Householder QR of ``A (n, m)`` (destroyed), m <= n, accumulating ``Qm (n, n)``.
 
@@ -101,7 +101,7 @@ def householder_null_space(A, Qm, v):
     return dmin, dmax
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def _jacobi_rotate(B, p, qq, m):
     """One Jacobi rotation orthogonalising columns p, qq of B; returns their cosine (0: none)."""
     al = 0.0
@@ -128,7 +128,7 @@ def _jacobi_rotate(B, p, qq, m):
     return rel
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def jacobi_singular_values(B, sig):
     """Singular values of ``B (m, k)`` into ``sig (k,)`` by one-sided Jacobi (B is destroyed).
 
@@ -150,7 +150,7 @@ def jacobi_singular_values(B, sig):
         sig[c] = math.sqrt(s)
 
 
-@njit(cache=True, error_model="numpy", inline="always", **NO_NRT)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
 def two_column_singular_values(B, sig):
     """Singular values of ``B (m, 2)`` in closed form into ``sig (2,)``, largest first.
 

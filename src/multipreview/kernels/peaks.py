@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from numba import njit
 
+from multipreview.kernels import NO_NRT
 from multipreview.kernels.field import row_scratch, solve_one
 from multipreview.kernels.ga import _max_dist
 
@@ -25,7 +26,7 @@ FRACTIONS = (0.25, 0.5, 0.75)
 SAME_PEAK = 1e-2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def same_hill(z_i, z_j, q_j, S_j, rp, sc, zt, qt):
     """Hill-valley test of candidate ``j`` against the better peak ``i``.
 
@@ -39,7 +40,8 @@ def same_hill(z_i, z_j, q_j, S_j, rp, sc, zt, qt):
     for f in FRACTIONS:
         for g in range(z_j.shape[0]):
             zt[g] = z_j[g] + f * (z_i[g] - z_j[g])
-        qt[:] = q_j
+        for j in range(q_j.shape[0]):  # a loop: no NRT here
+            qt[j] = q_j[j]
         s, fl = solve_one(qt, zt, rp, sc)
         rows += 1
         if fl:
@@ -49,7 +51,7 @@ def same_hill(z_i, z_j, q_j, S_j, rp, sc, zt, qt):
     return True, rows, False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def _near_copy(Z, accepted, count, j, reach):
     """Whether an accepted peak within ``reach`` [rad] is within :data:`SAME_PEAK` of j."""
     for a in range(count):
@@ -59,7 +61,7 @@ def _near_copy(Z, accepted, count, j, reach):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def hill_peaks(Z, Q, S, radius, merge, rp, accepted):
     """Accept candidates best first into ``accepted (max_peaks,)`` (indices into the rows).
 

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _line_safe(a0: int, a1: int, b0: int, b1: int, safe_a: np.ndarray, safe_b: np.ndarray) -> bool:
     """Every cell on the segment (a0, a1) -> (b0, b1) is safe in both masks."""
     n = 2 * max(abs(b0 - a0), abs(b1 - a1)) + 1
@@ -25,7 +25,7 @@ def _line_safe(a0: int, a1: int, b0: int, b1: int, safe_a: np.ndarray, safe_b: n
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def dp_step(V_prev, S_next, safe_prev, safe_next, wa, wb, V_next, back):
     """One stage of the DP: ``V_next[b] = S_next[b] + max V_prev[a]`` over allowed moves.
 

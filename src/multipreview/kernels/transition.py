@@ -14,14 +14,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from multipreview.kernels import CONVERGED
+from multipreview.kernels import CONVERGED, NO_NRT
 from multipreview.kernels.amsip import amsip_scratch
 from multipreview.kernels.chart import chart_newton, chart_scratch
 from multipreview.kernels.distance import link_distances
 from multipreview.kernels.kinematics import chain_frames
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def min_distance(q, ap, sc, dist, lower, upper):
     """Smallest link distance of q [m] (``Evaluation.distances.min``); -inf outside the limits.
 
@@ -39,7 +39,7 @@ def min_distance(q, ap, sc, dist, lower, upper):
     return d
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def move_points(Q, Z, f, q_a, q_b, cp, P, R, ap, lower, upper, d_out):
     """Solve the points of a move in place on their warm starts ``Q (N, n)``.
 

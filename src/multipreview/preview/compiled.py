@@ -20,6 +20,7 @@ the points of a move as ``TransitionCheck._solve`` does, in one call of
 from __future__ import annotations
 
 from enum import IntFlag
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -80,6 +81,21 @@ def closed_form(field: ChartField) -> bool:
     return isinstance(ev, FastEvaluator) and not ev.coal_pairs
 
 
+class MovePoints(NamedTuple):
+    """The points of a move, solved (:meth:`CompiledPoints.solve`).
+
+    Attributes:
+        Q: ``(N, nq)`` configurations [rad] (where a point failed, its last iterate).
+        d: ``(N,)`` min link distances [m]; -inf where the chart failed or q is out
+            of the limits.
+        retries: points solved a second time, from the nearer end of the move.
+    """
+
+    Q: NDArray[np.float64]
+    d: NDArray[np.float64]
+    retries: int
+
+
 class CompiledPoints:
     """The transition check's points in one kernel call (``TransitionCheck._solve``)."""
 
@@ -101,7 +117,7 @@ class CompiledPoints:
         ends: tuple[NDArray[np.float64], NDArray[np.float64]],
         P: NDArray[np.float64],
         R: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    ) -> MovePoints:
         """Configurations, min link distances [m] and retries of the points ``f (N,)``.
 
         Args:
@@ -121,7 +137,7 @@ class CompiledPoints:
             np.ascontiguousarray(R, dtype=float), self.evaluator.problem, *self._limits, d,
         )  # fmt: skip
         self.field.evaluations += Q.shape[0] + retries
-        return Q, d, int(retries)
+        return MovePoints(Q, d, int(retries))
 
 
 class CompiledLaw:

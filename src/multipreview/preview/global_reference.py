@@ -36,7 +36,7 @@ from multipreview.preview.base import (
     ControlState,
     Gains,
 )
-from multipreview.preview.no_preview import NoPreviewConfig, gradient_reference
+from multipreview.preview.no_preview import NoPreviewConfig, with_local_step
 
 
 @dataclass(frozen=True)
@@ -271,7 +271,7 @@ class GlobalReference(Controller):
         )
 
     def reference(self, state: ControlState) -> ControlOutput:
-        """The plan's redundant values at ``t + lead``."""
+        """The plan's redundant values at ``t + lead`` (plus the local step, ``config.local``)."""
         if self.plan is None:
             self.prepare(state)
         assert self.plan is not None
@@ -286,10 +286,7 @@ class GlobalReference(Controller):
         z = np.array([np.interp(tt, self.plan.times, self.plan.Z[:, k]) for k in range(2)])
         q_ref = q.copy()
         q_ref[self.field.redundant_index] = z
-        if self.config.local > 0:
-            q_ref += self.config.local * (
-                gradient_reference(self.field, self.path, state, self.local) - q
-            )
+        q_ref = with_local_step(q_ref, self.config.local, self.field, self.path, state, self.local)
         k = int(np.searchsorted(self.plan.times, tt))
         k = min(k, len(self.plan.times) - 1)
         return ControlOutput(q_ref, self.plan.Q[k : k + 1], np.array([k]), self.plan.S[k : k + 1])

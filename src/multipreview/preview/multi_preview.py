@@ -38,7 +38,7 @@ from multipreview.preview.base import (
     ControlState,
     Gains,
 )
-from multipreview.preview.no_preview import NoPreviewConfig, gradient_reference
+from multipreview.preview.no_preview import NoPreviewConfig, gradient_reference, with_local_step
 from multipreview.preview.sequence import SequenceChoice, select_sequence
 from multipreview.preview.transition import TransitionCheck, TransitionConfig
 
@@ -292,8 +292,10 @@ class MultiPreview(Controller):
                 hold = Peak(hold.z, held.Q[0], float(held.S[0]))
             pool = [(local, "own"), (hold, "hold")] + [(p, "peak") for p in peaks]
             pool = [(c, k) for c, k in pool if c.S > 0]
-            tips = tip_positions(self.robot, np.array([c.q for c, _ in pool]).reshape(-1, q.size))
-            keep = unique_shapes(tips, self.config.shape_tolerance)[: self.config.candidates]
+            keep: list[int] = []
+            if pool:
+                tips = tip_positions(self.robot, np.array([c.q for c, _ in pool]))
+                keep = unique_shapes(tips, self.config.shape_tolerance)[: self.config.candidates]
             out.append(Stage(float(tf), [pool[j][0] for j in keep], [pool[j][1] for j in keep]))
         self._steps += 1
         return out
@@ -398,9 +400,7 @@ class MultiPreview(Controller):
         seq = list(choice.indices)
         chosen = np.array([stages[i].candidates[j].q for i, j in enumerate(seq)])
         q_ref = self.blend(state, chosen, self._via.get(seq[0]))
-        if self.config.local > 0:
-            step = gradient_reference(self.field, self.path, state, self.local) - q
-            q_ref += self.config.local * step
+        q_ref = with_local_step(q_ref, self.config.local, self.field, self.path, state, self.local)
         pad = self.previews - len(seq)
         return ControlOutput(
             q_ref,

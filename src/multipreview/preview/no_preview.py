@@ -89,3 +89,23 @@ def gradient_reference(
     q_ref = q.copy()
     q_ref[red] += config.gain * grad
     return q_ref
+
+
+def with_local_step(
+    q_ref: NDArray[np.float64],
+    weight: float,
+    field: ChartField,
+    path: HandPath,
+    state: ControlState,
+    config: NoPreviewConfig,
+) -> NDArray[np.float64]:
+    """``q_ref + weight (gradient_reference - q)``: a reference plus the local method's step.
+
+    The ``local`` term of the preview controllers and of the global reference (a
+    departure from Eq. 27: the reference chooses where to go, the gradient of S climbs
+    where the arm is). ``weight = 0`` returns ``q_ref`` itself, with no gradient taken.
+    """
+    if weight <= 0:
+        return q_ref
+    step = gradient_reference(field, path, state, config) - np.asarray(state.conf.q)
+    return q_ref + weight * step
