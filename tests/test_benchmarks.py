@@ -71,6 +71,15 @@ def test_mesh_benchmark_runs():
     )
 
 
+def test_threaded_benchmark_runs():
+    result = _run("bench_threaded.py")
+    variants = result["variants"]
+    assert result["bench"] == "threaded" and len(variants) == 3
+    assert variants["control alone"]["previewer_hz"] == 0.0
+    for v in variants.values():
+        assert v["ticks"] > 0 and v["control_median_s"] > 0 and 0 <= v["late_share"] <= 1
+
+
 def test_ga_benchmark_runs():
     result = _run("bench_ga.py")
     assert result["bench"] == "ga" and set(result["generation_s"]) == {"16", "64"}

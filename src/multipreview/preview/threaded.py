@@ -121,13 +121,14 @@ class ThreadedSplit:
             dt: the control period [s] (the path's feed-forward secant).
 
         Returns:
-            The velocities (zero after a published stop) and the publication used.
+            The velocities (zero after a published stop) and the publication used
+            (after :meth:`stop`, the last one).
 
         Raises:
             MultipreviewError: not started, or the previewer thread failed (its
                 error is the cause).
         """
-        if self._thread is None or not self.publications:
+        if not self.publications:
             raise MultipreviewError("ThreadedSplit.control: call start(q, t) first")
         if self.error is not None:
             raise MultipreviewError(f"the previewer thread failed: {self.error}") from self.error
