@@ -29,9 +29,9 @@ compiled call: the hand part, the attraction and the barriers; ``law =
 for a scene whose distances need Coal); the two give the same velocities (tests
 hold them to 1e-6).
 
-Not simulated here: a previewer in a background thread (the previewer is Python
-that holds the GIL for most of its time, so a thread would not run beside the
-control step; that needs the nogil kernels of issue 12, item 1).
+The previewer in a real background thread, in wall-clock time, is
+:class:`~multipreview.preview.threaded.ThreadedSplit` (not deterministic: for a real
+robot or a benchmark, ``benchmarks/bench_threaded.py``).
 """
 
 from __future__ import annotations
