@@ -256,6 +256,21 @@ def test_global_reference_with_the_local_term_adds_the_gradient_step():
         GlobalConfig(local=-1.0)
 
 
+def test_more_flood_starts_keep_the_arm_s_branch_through_a_narrow_passage():
+    """pa10-paper at 15 s: the best cells' side of the branch narrows to a few safe
+    cells and the one-start maps lose the rest; NoPreview completes the path, and so
+    does the plan on maps flooded from 20 starts spread over the previous safe cells."""
+    scen = load_scenario("pa10-paper")
+    field, q0, step = scen.field(), scen.initial_configuration, np.radians(2.0)
+    one = plan_global(field, scen.path, q0, 1.0, step)
+    many = plan_global(field, scen.path, q0, 1.0, step, starts=20)
+    assert not one.complete and one.times[-1] == 15.0
+    assert many.complete and many.times[-1] == 18.0 and np.all(many.S > 0)
+    assert np.array_equal(many.Z[0], one.Z[0])  # the same start cell
+    with pytest.raises(MultipreviewError, match="branch_starts"):
+        GlobalConfig(branch_starts=0)
+
+
 def test_every_move_of_the_chosen_sequence_is_certified(paper):
     _, ctrl, state, stages = paper
     choice = ctrl.select(state, stages)

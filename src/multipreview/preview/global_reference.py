@@ -51,12 +51,14 @@ class GlobalConfig:
             method's step ``gain * grad S`` at the present configuration (NoPreview's,
             ``[controller.no_preview]``) to ``q_ref``, so that the plan chooses where
             to go and the gradient climbs where the arm is (0: track the plan alone).
+        branch_starts: floods per stage map (:func:`branch_maps`' ``starts``).
     """
 
     stage: float = 1.0
     step_deg: float = 2.0
     lead: float = 0.5
     local: float = 0.0
+    branch_starts: int = 1
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -64,6 +66,8 @@ class GlobalConfig:
         require(0 < self.step_deg <= 30, self, "step_deg", "in (0, 30] [deg]", self.step_deg)
         require(self.lead >= 0, self, "lead", ">= 0 [s]", self.lead)
         require(self.local >= 0, self, "local", ">= 0", self.local)
+        ok = isinstance(self.branch_starts, int) and self.branch_starts >= 1
+        require(ok, self, "branch_starts", "an int >= 1", self.branch_starts)
 
 
 class GlobalPlan(NamedTuple):
@@ -100,24 +104,39 @@ def branch_maps(
     times: NDArray[np.float64],
     q0: NDArray[np.float64],
     step: float,
+    starts: int = 1,
 ) -> list[AMSIPMap]:
-    """Maps of one IK branch at each time, each flooded from the previous map's best cell."""
+    """Maps of the arm's IK branch at each time, each flooded from the previous map's cells.
+
+    With ``starts = 1`` each map is flooded from the first of the previous map's 10 best
+    cells whose configuration the chart continues at the new time. With more, from up
+    to ``starts`` of the previous map's safe cells, spread over them best first (one
+    flood per start that lands on a branch not flooded yet): a narrow safe passage on
+    the best cells' side no longer loses the rest of the branch (pa10-paper at 15 s).
+    """
     maps: list[AMSIPMap] = []
     seeds = q0[None, :]
     red = field.redundant_index
     for t in times:
         target = path.target(float(t))
-        # the first of the previous map's best cells whose configuration continues here
         sol = field.configurations(seeds[:, red], target, seeds)
         ok = np.flatnonzero(sol.converged)
-        m = amsip_map(field, target, step=step, starts=[sol.Q[ok[0]] if ok.size else seeds[0]])
+        pick = ok[:: max(1, ok.size // starts)][:starts]
+        m = amsip_map(field, target, step=step, starts=[sol.Q[i] for i in pick] or [seeds[0]])
         maps.append(m)
         if np.isfinite(m.S).any():
-            flat = np.argsort(-m.S, axis=None)[:10]
-            cells = np.stack(np.unravel_index(flat, m.S.shape), axis=1)
-            cells = cells[np.isfinite(m.S[cells[:, 0], cells[:, 1]])]
-            seeds = np.ascontiguousarray(m.Q[cells[:, 0], cells[:, 1]])
+            seeds = _next_seeds(m, starts)
     return maps
+
+
+def _next_seeds(m: AMSIPMap, starts: int) -> NDArray[np.float64]:
+    """The cells the next map's floods start from, best first (see :func:`branch_maps`)."""
+    order = np.argsort(-m.S, axis=None)
+    cells = np.stack(np.unravel_index(order[:10] if starts == 1 else order, m.S.shape), axis=1)
+    S = m.S[cells[:, 0], cells[:, 1]]
+    keep = np.isfinite(S) if starts == 1 or not (S > 0).any() else S > 0
+    cells = cells[keep]
+    return np.ascontiguousarray(m.Q[cells[:, 0], cells[:, 1]])
 
 
 class PlanInfeasible(MultipreviewError):
@@ -176,6 +195,7 @@ def plan_global(
     stage: float = 1.0,
     step: float = np.radians(2.0),
     maps: list[AMSIPMap] | None = None,
+    starts: int = 1,
 ) -> GlobalPlan:
     """Dynamic programming over stage maps: the safe reachable grid sequence of largest sum of S.
 
@@ -191,12 +211,13 @@ def plan_global(
         stage: stage interval [s].
         step: grid step [rad].
         maps: precomputed stage maps (from :func:`branch_maps`), else computed here.
+        starts: :func:`branch_maps`' floods per stage map (when it computes them).
 
     Raises:
         PlanInfeasible: the arm's own cell at t = 0 is not safe.
     """
     all_times = stage_times(path.duration, stage)
-    maps = maps or branch_maps(field, path, all_times, q0, step)
+    maps = maps or branch_maps(field, path, all_times, q0, step, starts)
     vmax = field.robot.velocity_limit[field.redundant_index]
     window = _window(vmax, stage, step)
     V = _start_values(maps[0], q0[field.redundant_index])
@@ -268,6 +289,7 @@ class GlobalReference(Controller):
             np.asarray(state.conf.q),
             self.config.stage,
             np.radians(self.config.step_deg),
+            starts=self.config.branch_starts,
         )
 
     def reference(self, state: ControlState) -> ControlOutput:
