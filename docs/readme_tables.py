@@ -29,14 +29,16 @@ from multipreview.suite.report import paired
 ROOT = Path(__file__).resolve().parents[1]
 BUDGETS = "MultiPreview@preview.rotate=true@ga.hill_cache=10"
 GLOBAL_LOCAL = "GlobalReference@global.local=1"
+GLOBAL_BEST = "GlobalReference@global.local=1@global.branch_starts=20"
 LABEL = {
     GLOBAL_LOCAL: "GlobalReference, local = 1",
+    GLOBAL_BEST: "GlobalReference, local = 1, 20 flood starts",
     "SinglePreview@preview.local=0": "SinglePreview, Eq. 27 (local = 0)",
     "MultiPreview@preview.local=0": "MultiPreview, Eq. 27 (local = 0)",
     BUDGETS: "MultiPreview, rotate + hill cache",
 }
 OURS = ["NoPreview", "SinglePreview", "MultiPreview", "SinglePreview@preview.local=0",
-        "MultiPreview@preview.local=0", BUDGETS, "GlobalReference", GLOBAL_LOCAL]  # fmt: skip
+        "MultiPreview@preview.local=0", BUDGETS, "GlobalReference", GLOBAL_LOCAL, GLOBAL_BEST]  # fmt: skip
 PEERS = ["NoPreview", "MultiPreview", "GlobalReference", "PinkBarrier", "MinkAvoid"]
 DESIGNED = ["pa10-paper", "planar4", "pa10-trap", "planar4-trap"]
 #: a previous sweep's controllers, renamed for the pairs (its defaults had local = 1)
@@ -49,6 +51,7 @@ PAIRS = [("MultiPreview", "SinglePreview"), ("MultiPreview", "NoPreview"),
          ("MultiPreview", "MultiPreview@preview.local=0"),
          ("SinglePreview", "SinglePreview@preview.local=0"), (BUDGETS, "MultiPreview"),
          (GLOBAL_LOCAL, "MultiPreview"), (GLOBAL_LOCAL, "GlobalReference"),
+         (GLOBAL_BEST, "MultiPreview"), (GLOBAL_BEST, GLOBAL_LOCAL),
          *((old.split(" ")[0], old) for old in PREVIOUS.values())]  # fmt: skip
 HEADER = ("| robot | controller | completed (feasible) | rate | 95 % CI | mean S (full) | "
           "runs with a collision | min Phi | hand error [mm] | step [ms] |\n"
