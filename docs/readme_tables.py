@@ -38,7 +38,8 @@ LABEL = {
     BUDGETS: "MultiPreview, rotate + hill cache",
 }
 OURS = ["NoPreview", "SinglePreview", "MultiPreview", "SinglePreview@preview.local=0",
-        "MultiPreview@preview.local=0", BUDGETS, "GlobalReference", GLOBAL_LOCAL, GLOBAL_BEST]  # fmt: skip
+        "MultiPreview@preview.local=0", BUDGETS, "GlobalReference", GLOBAL_LOCAL,
+        GLOBAL_BEST]  # fmt: skip
 PEERS = ["NoPreview", "MultiPreview", "GlobalReference", "PinkBarrier", "MinkAvoid"]
 DESIGNED = ["pa10-paper", "planar4", "pa10-trap", "planar4-trap"]
 #: a previous sweep's controllers, renamed for the pairs (its defaults had local = 1)
