@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -174,6 +175,20 @@ def test_compiled_peaks_equal_the_python_loop(setup, seed):
             fewer += ra < rb
             tests += rb > 0
     assert tests >= 4 and fewer >= 1  # the hill tests decided something, and lazily
+
+
+def test_compiled_peaks_equal_the_python_loop_on_the_panda():
+    path = Path(__file__).resolve().parents[1] / "suites/generated/panda/panda-s0-002.toml"
+    scen = load_scenario(str(path))
+    field = ChartField(scen.chart(), make_evaluator(scen.robot, scen.task, scen.scene, "fast"))
+    fast, slow = _pair(field, seed=0)
+    for t in (0.0, 1.0):
+        for ga in (fast, slow):
+            ga.step(scen.path.target(t), generations=4)
+        (a, ra), (b, rb) = _peaks_and_rows(fast, 8), _peaks_and_rows(slow, 8)
+        assert len(a) == len(b) > 1 and ra == lazy_peaks_rows(fast) and ra <= rb
+        for x, y in zip(a, b, strict=True):
+            assert np.array_equal(x.z, y.z) and np.array_equal(x.q, y.q) and x.S == y.S
 
 
 def test_compiled_hill_test_is_the_python_one_at_its_boundary(setup):

@@ -61,6 +61,15 @@ def test_run_file_embeds_robot_scenario_and_scene(run, tmp_path):
     np.testing.assert_array_equal(parts.start, run.q[0])
 
 
+def test_the_run_file_keeps_the_mesh_mode_for_the_viewer(run, tmp_path):
+    meshes = dataclasses.replace(run, embedded=dataclasses.replace(run.embedded, meshes="meshes"))
+    back = Run.load(meshes.save(tmp_path / "m.npz"))
+    assert run.embedded.meshes == "hulls" and back.embedded.meshes == "meshes"
+    assert run_parts(back).robot.meshes == "meshes"
+    older = dataclasses.replace(run, embedded=dataclasses.replace(run.embedded, meshes=""))
+    assert run_parts(Run.load(older.save(tmp_path / "o.npz"))).robot.meshes == "hulls"
+
+
 def _forge(run: Run, tmp_path: Path, embed_robot: bool) -> tuple[Run, Path]:
     """A run file naming a scenario whose robot is the malicious xacro (trusted)."""
     mark = tmp_path / "pwned"

@@ -132,7 +132,7 @@ def check_out_file(path: str | Path, flag: str) -> Path:
     return out
 
 
-def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
+def _add_robot_arguments(parser: argparse.ArgumentParser, meshes: bool = True) -> None:
     parser.add_argument(
         "robot", help="pa10, planar4, a .urdf/.xacro path, or an example-robot-data name"
     )
@@ -152,12 +152,13 @@ def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
         help="expand a user's xacro file as xacro does, running the Python it holds "
         "(README, Trust); default: refuse it",
     )
-    parser.add_argument(
-        "--meshes",
-        choices=MESH_MODES,
-        default="hulls",
-        help="mesh collision shapes: their convex hulls (default) or the meshes",
-    )
+    if meshes:  # not for `urdf`: the URDF text is the same either way
+        parser.add_argument(
+            "--meshes",
+            choices=MESH_MODES,
+            default="hulls",
+            help="mesh collision shapes: their convex hulls (default) or the meshes",
+        )
 
 
 def _robot(args: argparse.Namespace) -> Robot:
@@ -165,7 +166,7 @@ def _robot(args: argparse.Namespace) -> Robot:
         args.robot,
         hand=args.hand,
         trusted=args.trusted,
-        meshes=args.meshes,
+        meshes=getattr(args, "meshes", "hulls"),
         **dict(args.xacro_args),
     )
 
@@ -484,7 +485,7 @@ def build_parser() -> argparse.ArgumentParser:
     }
     for name, (help_text, func) in commands.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        _add_robot_arguments(p)
+        _add_robot_arguments(p, meshes=name != "urdf")
         if name == "info":
             p.add_argument("--json", action="store_true", help="print JSON")
         p.set_defaults(func=func)

@@ -48,6 +48,8 @@ class Embedded:
         scene_text: the scene file's TOML text ("" if not embedded).
         scenario_file: where the scenario was read from: information only, never opened.
         note: why something is not embedded ("" if all is).
+        meshes: how the robot's mesh collision shapes were used
+            (:data:`~multipreview.robot.MESH_MODES`; "" in older files: ``"hulls"``).
     """
 
     urdf: str = ""
@@ -56,6 +58,7 @@ class Embedded:
     scene_text: str = ""
     scenario_file: str = ""
     note: str = ""
+    meshes: str = "hulls"
 
     @classmethod
     def of(cls, scenario: Scenario) -> Embedded:
@@ -78,6 +81,7 @@ class Embedded:
         return cls(
             urdf=scenario.robot.urdf,
             hand=scenario.robot.hand,
+            meshes=scenario.robot.meshes,
             scenario_text=scenario.text,
             scene_text=scene_text,
             scenario_file=str(scenario.source or ""),

@@ -197,7 +197,7 @@ def run_parts(run: Run) -> ViewParts:
             "the run file embeds no robot (written by an older multipreview); "
             "give the scenario with --scenario NAME|FILE"
         )
-    robot = robot_from_urdf(emb.urdf, hand=emb.hand or None)
+    robot = robot_from_urdf(emb.urdf, hand=emb.hand or None, meshes=emb.meshes or "hulls")
     if robot.nq != run.q.shape[1]:
         raise MultipreviewError(
             f"the embedded robot has {robot.nq} joints, the run's q has {run.q.shape[1]}"
