@@ -42,18 +42,20 @@ class Label(NamedTuple):
     seconds: float
 
 
-def plan_outcome(scenario_file: str) -> tuple[LabelName, str]:
+def plan_outcome(scenario_file: str, starts: int = 1) -> tuple[LabelName, str]:
     """Plan the whole path with the global reference; the label and its reason.
 
     The one place that uses the planner (the lead adapts it when the planner gains
-    move checks).
+    move checks). ``starts``: the stage maps' flood starts
+    (:func:`~multipreview.preview.global_reference.branch_maps`; the stored labels
+    are the default's, 1).
     """
     from multipreview.preview.global_reference import plan_global
     from multipreview.scenario import load_scenario
 
     scen = load_scenario(scenario_file)
     try:
-        plan = plan_global(scen.field(), scen.path, scen.initial_configuration)
+        plan = plan_global(scen.field(), scen.path, scen.initial_configuration, starts=starts)
     except MultipreviewError as exc:
         return "infeasible", f"no global plan: {exc}"
     if not plan.complete:
