@@ -132,6 +132,16 @@ class FastEvaluator(Evaluator):
         return LinkGeometry(ranks, vols, dists)
 
 
+def analytic_distances(evaluator: Evaluator) -> bool:
+    """Whether ``evaluator`` is the fast one with every link-obstacle distance in closed form.
+
+    The condition of every compiled path that takes distances from the kernels alone
+    (the GA's fused generation, climbs and peaks; the compiled control law and
+    transition points): no pair is left to Coal.
+    """
+    return isinstance(evaluator, FastEvaluator) and not evaluator.coal_pairs
+
+
 def _link_capsules(
     shapes: list[LinkShape],
 ) -> tuple[dict[str, NDArray[Any]], list[bool]]:

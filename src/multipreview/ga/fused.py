@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.chart import HandTarget, IKStatus
-from multipreview.evaluator.fast import FastEvaluator
+from multipreview.evaluator.fast import FastEvaluator, analytic_distances
 from multipreview.ga.operators import BlendCrossover, GaussianMutation, TournamentSelection
 from multipreview.kernels import field as kf
 from multipreview.kernels import ga as kg
@@ -44,8 +44,8 @@ def eligible(ga: GeneticAlgorithm) -> bool:
         and type(ga.selection) is TournamentSelection
         and type(ga.crossover) is BlendCrossover
         and type(ga.mutation) is GaussianMutation
-        and isinstance(ev, FastEvaluator)
-        and not ev.coal_pairs
+        and analytic_distances(ev)
+        and isinstance(ev, FastEvaluator)  # for the type checker: implied
         and ev.n_links < 8
     )
 
@@ -88,11 +88,14 @@ def draws(ga: GeneticAlgorithm, size: int, n_child: int, n_imm: int) -> kg.Draws
 
 
 def _field_args(ga: GeneticAlgorithm, target: HandTarget, N: int, cap: int) -> tuple[Any, ...]:
-    """``(chart problem, positions, rotations, Newton cap, AMSIP problem, d_s)`` for N rows."""
-    fast, ev = ga.field.fast, ga.field.evaluator
-    assert isinstance(ev, FastEvaluator)
-    P, R = fast._targets(target, N)
-    return (fast.problem, P, R, cap, ev.problem, ev.scene.safety_distance)
+    """``(chart problem, positions, rotations, Newton cap, AMSIP problem, d_s)`` for N rows.
+
+    :func:`row_problem`'s parts, with the target repeated per row and the Newton cap
+    ``cap`` (a generation's children may have their own).
+    """
+    rp = row_problem(ga, target)
+    P, R = ga.field.fast._targets(target, N)
+    return (rp.chart, P, R, cap, rp.amsip, rp.safety)
 
 
 def offspring(

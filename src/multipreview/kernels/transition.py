@@ -15,9 +15,9 @@ import numpy as np
 from numba import njit
 
 from multipreview.kernels import CONVERGED, NO_NRT
-from multipreview.kernels.amsip import amsip_scratch
-from multipreview.kernels.chart import chart_newton, chart_scratch
+from multipreview.kernels.chart import chart_newton
 from multipreview.kernels.distance import link_distances
+from multipreview.kernels.field import row_scratch
 from multipreview.kernels.kinematics import chain_frames
 
 
@@ -49,16 +49,14 @@ def move_points(Q, Z, f, q_a, q_b, cp, P, R, ap, lower, upper, d_out):
     Newton cap), ``ap`` the evaluator's, ``lower, upper`` the joint limits.
     Writes ``d_out (N,)`` [m] and returns the number of retries.
     """
-    n = Q.shape[1]
-    csc = chart_scratch(n, cp.rows.shape[0])
-    asc = amsip_scratch(n, ap.rows.shape[0])
-    dist = np.empty(n - 1)
+    sc = row_scratch(Q.shape[1], cp.rows.shape[0], ap.rows.shape[0])
     retries = 0
     for k in range(Q.shape[0]):
-        st, _, _ = chart_newton(Q[k], Z[k], cp, P[k], R[k], cp.max_iter, csc)
+        st, _, _ = chart_newton(Q[k], Z[k], cp, P[k], R[k], cp.max_iter, sc.chart)
         if st != CONVERGED:
             Q[k, :] = q_a if f[k] <= 0.5 else q_b
-            st, _, _ = chart_newton(Q[k], Z[k], cp, P[k], R[k], cp.max_iter, csc)
+            st, _, _ = chart_newton(Q[k], Z[k], cp, P[k], R[k], cp.max_iter, sc.chart)
             retries += 1
-        d_out[k] = min_distance(Q[k], ap, asc, dist, lower, upper) if st == CONVERGED else -np.inf
+        ok = st == CONVERGED
+        d_out[k] = min_distance(Q[k], ap, sc.amsip, sc.dists, lower, upper) if ok else -np.inf
     return retries

@@ -75,12 +75,6 @@ def closed_form_evaluator(field: ChartField, what: str, instead: str) -> FastEva
     return ev
 
 
-def closed_form(field: ChartField) -> bool:
-    """Whether :func:`closed_form_evaluator` accepts the field."""
-    ev = field.evaluator
-    return isinstance(ev, FastEvaluator) and not ev.coal_pairs
-
-
 class MovePoints(NamedTuple):
     """The points of a move, solved (:meth:`CompiledPoints.solve`).
 

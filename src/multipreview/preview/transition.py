@@ -37,9 +37,10 @@ from numpy.typing import NDArray
 from multipreview.chart import TargetBatch
 from multipreview.config import check_fields, require
 from multipreview.evaluator import link_shapes
+from multipreview.evaluator.fast import analytic_distances
 from multipreview.field import ChartField
 from multipreview.path import HandPath
-from multipreview.preview.compiled import CompiledPoints, closed_form
+from multipreview.preview.compiled import CompiledPoints
 from multipreview.robot import Robot
 
 #: Smallest fraction of a move between two checked points: a segment whose solved
@@ -124,10 +125,10 @@ class TransitionCheck:
             config: the resolution.
             points: the compiled solve of the points (the same results), None for the
                 Python one; ``"auto"`` compiles it where the field allows
-                (:func:`~multipreview.preview.compiled.closed_form`).
+                (:func:`~multipreview.evaluator.fast.analytic_distances`).
         """
         if points == "auto":
-            points = CompiledPoints(field) if closed_form(field) else None
+            points = CompiledPoints(field) if analytic_distances(field.evaluator) else None
         self.points = points
         self.field, self.path = field, path
         self.K_v = float(K_v)
