@@ -130,7 +130,13 @@ def branch_maps(
 
 
 def _next_seeds(m: AMSIPMap, starts: int) -> NDArray[np.float64]:
-    """The cells the next map's floods start from, best first (see :func:`branch_maps`)."""
+    """The cells the next map's floods start from, best first (see :func:`branch_maps`).
+
+    With several starts, the safe cells (every finite one if none is safe). What
+    keeps the branch on pa10-paper is the spread over many cells: seeding from every
+    finite cell instead passes the same test (a flood covers converged cells, safe
+    or not), and was not swept on the suite, so the swept rule stays.
+    """
     order = np.argsort(-m.S, axis=None)
     cells = np.stack(np.unravel_index(order[:10] if starts == 1 else order, m.S.shape), axis=1)
     S = m.S[cells[:, 0], cells[:, 1]]
