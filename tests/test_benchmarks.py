@@ -76,6 +76,7 @@ def test_threaded_benchmark_runs():
     variants = result["variants"]
     assert result["bench"] == "threaded" and len(variants) == 3
     assert variants["control alone"]["previewer_hz"] == 0.0
+    assert all(v["previewer_hz"] > 0 for k, v in variants.items() if k != "control alone")
     for v in variants.values():
         assert v["ticks"] > 0 and v["control_median_s"] > 0 and 0 <= v["late_share"] <= 1
 
