@@ -118,3 +118,10 @@ def test_benchmark_runs_and_prints_json(script, tmp_path):
         timeout=600,
     )
     assert "A/B against" in again.stdout
+
+
+def test_transition_benchmark_runs():
+    result = _run("bench_transition.py")
+    assert result["bench"] == "transition" and set(result["check_median_s"]) == {"pa10-paper"}
+    assert set(result["check_median_s"]["pa10-paper"]) == {"whole", "rounds", "python"}
+    assert result["moves"]["pa10-paper"] > 0

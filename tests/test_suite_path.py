@@ -117,3 +117,45 @@ def test_orientation_turns_along_a_segment_that_gives_one():
     assert np.allclose(path.rotation_at(99.0), path.rotation_at(t_arc), atol=1e-12)
     with pytest.raises(PathError, match=r"segments\[0\]\.rpy: expected 3"):
         parse_path({**table, "segments": [{**table["segments"][0], "rpy": [0, 1]}]}, "t")
+
+
+def _kernel_positions(path, T):
+    from multipreview.kernels.path import path_point
+
+    table, out = path.table(), np.empty((T.size, 3))
+    for k, t in enumerate(T):
+        path_point(table, float(t), out[k])
+    return table, out
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        parse_path(TABLE, "t.toml: [path]"),
+        parse_path({"start": [0.1, 0.2, 0.3], "velocity": [0.05, -0.02, 0], "duration": 6.0}, "l"),
+        SegmentPath(  # a clockwise arc about a slanted axis between two lines
+            (
+                line_segment([0.5, 0.0, 0.3], [0.5, 0.2, 0.3]),
+                arc_segment([0.5, 0.2, 0.3], [0.4, 0.2, 0.3], np.radians(-120.0), [0.0, 0.6, 0.8]),
+            ),
+            5.0,
+            np.eye(3),
+        ),
+    ],
+    ids=["line-arc", "line-path", "slanted-arc"],
+)
+def test_kernel_table_gives_the_path_s_positions_bit_for_bit(path):
+    """The compiled checks' path (``kernels.path.path_point``) is ``position``, to the bit."""
+    T = np.concatenate([[-1.0, 0.0], np.random.default_rng(3).uniform(0, path.duration, 300)])
+    T = np.concatenate([T, [path.duration, path.duration + 2.0]])
+    table, got = _kernel_positions(path, T)
+    assert np.array_equal(got, path.position(T))
+    assert np.array_equal(path.rotations(T), np.broadcast_to(table.rotation, (T.size, 3, 3)))
+
+
+def test_no_kernel_table_for_a_turning_hand_or_a_function():
+    from multipreview.path import FunctionPath
+
+    turning = parse_path(TABLE | {"segments": [TABLE["segments"][0] | {"rpy": [np.pi, 0, 1]}]}, "t")
+    assert turning.table() is None
+    assert FunctionPath(lambda t: np.array([t, 0.0, 0.0]), np.eye(3), 1.0).table() is None

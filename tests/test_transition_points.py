@@ -1,8 +1,10 @@
-"""The transition check's compiled points repeat the Python ones, bit for bit.
+"""The transition check's compiled points and compiled check repeat the Python ones, bit for bit.
 
 ``TransitionCheck`` solves the points of a move in one kernel call
 (:class:`~multipreview.preview.compiled.CompiledPoints`) when the evaluator is the
-fast one with every pair in closed form. Compared here with the Python solve (chart,
+fast one with every pair in closed form, and makes the whole check of a move in one
+call (:class:`~multipreview.preview.compiled.CompiledMoves`) when the path also has
+a kernel table. Compared here with the Python solve (chart,
 retry from the nearer end, the evaluator's distances) on the moves a MultiPreview
 controller checks in its first steps, on three robots, plus moves between far-apart
 configurations (retries, failures, joint limits).
@@ -19,7 +21,7 @@ from multipreview.field import ChartField
 from multipreview.kernels import transition as KT
 from multipreview.kernels.amsip import amsip_scratch
 from multipreview.preview.compiled import CompiledPoints
-from multipreview.preview.transition import TransitionCheck
+from multipreview.preview.transition import TransitionCheck, TransitionConfig
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
@@ -53,8 +55,13 @@ def _far_moves(scen, ctrl, rng, count=12):
     return [(q0, 0.0, q, 3.0) for q in sol.Q[sol.converged]] + [(q0, 0.0, back, 3.0)]
 
 
-@pytest.fixture(scope="module", params=["pa10-paper", "planar4", "panda-s0-002"])
+@pytest.fixture(scope="module", params=["pa10-paper", "planar4", "panda-s0-002", "panda-s0-000"])
 def checks(request):
+    """``fast``: the whole check compiled; ``slow``: the Python loop on Python points.
+
+    pa10-paper and planar4 have a ``LinePath``, the Panda scenes a ``SegmentPath``
+    (panda-s0-000's with an arc).
+    """
     name = request.param
     scen = load_scenario(f"suites/generated/panda/{name}.toml" if "-s0-" in name else name)
     ctrl, moves = _recorded_moves(scen)
@@ -62,7 +69,8 @@ def checks(request):
     field, path_, K_v = ctrl._field, ctrl.path, ctrl.gains.K_v
     fast = TransitionCheck(field, path_, K_v, ctrl.transitions.config)
     slow = TransitionCheck(field, path_, K_v, ctrl.transitions.config, points=None)
-    assert fast.points is not None and slow.points is None
+    assert fast.points is not None and fast.moves is not None
+    assert slow.points is None and slow.moves is None
     return scen, moves, fast, slow
 
 
@@ -90,6 +98,25 @@ def test_compiled_check_gives_the_python_verdicts_and_rows(checks):
         assert a == b
         seen.add((b.safe, b.reachable))
     assert {(True, True), (False, True)} <= seen, scen.name  # safe and unsafe moves
+
+
+def test_whole_compiled_check_is_the_loop_on_compiled_points(checks):
+    """``check_move`` (one call) against the Python rounds over ``move_points``: equal
+    verdicts, rows and smallest distance, on moves that need bisection rounds."""
+    scen, moves, fast, _ = checks
+    coarse = TransitionConfig(max_step_deg=5.0, min_step_deg=5.0)  # the finest step ends checks
+    rounds = {}
+    for config in (fast.config, coarse):
+        whole = TransitionCheck(fast.field, fast.path, fast.K_v, config)
+        loop = TransitionCheck(fast.field, fast.path, fast.K_v, config, moves=None)
+        assert loop.points is not None and loop.moves is None and whole.moves is not None
+        got = [(whole.check(*m), loop.check(*m)) for m in moves]
+        assert all(a == b for a, b in got)
+        rounds[config] = [b.rows for _, b in got]
+    # some moves were halved, and the coarse finest step stopped some of them sooner
+    # (planar4's moves are all certified on their first points: nothing to halve)
+    sooner = any(a < b for a, b in zip(rounds[coarse], rounds[fast.config], strict=True))
+    assert sooner or scen.name == "planar4", scen.name
 
 
 def test_field_work_counter_counts_the_compiled_rows(checks):

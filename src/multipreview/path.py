@@ -8,7 +8,7 @@ so a user can pass a Python function (:class:`FunctionPath`) instead of a file.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from multipreview._toml import check_keys, number, vector
 from multipreview.chart import HandTarget
 from multipreview.errors import MultipreviewError
+from multipreview.kernels.path import ARC, LINE, PathTable
 
 
 class PathError(MultipreviewError):
@@ -54,6 +55,14 @@ class HandPath(ABC):
         """The hand target at t."""
         return HandTarget(self.position(t), self.rotation_at(t))
 
+    def table(self) -> PathTable | None:
+        """The path as arrays for the compiled checks, if it has a constant orientation.
+
+        None for a path the kernels cannot evaluate (a Python function, a turning
+        hand); those are checked by the Python loop.
+        """
+        return None
+
 
 @dataclass(frozen=True)
 class LinePath(HandPath):
@@ -88,6 +97,10 @@ class LinePath(HandPath):
     def velocity_at(self, t: float) -> NDArray[np.float64]:
         """Hand velocity at t [m/s] (zero after the end)."""
         return self.velocity.copy() if 0.0 <= t < self.duration else np.zeros(3)
+
+    def table(self) -> PathTable:
+        """One line at the path's velocity (``velocity_line``)."""
+        return _table(True, self, 0.0, np.zeros(1), [], self.rotation)
 
 
 class FunctionPath(HandPath):
@@ -309,6 +322,44 @@ class SegmentPath(HandPath):
         idx, u = self._locate(np.array([float(t)]))
         seg = self.segments[int(idx[0])]
         return np.asarray(seg.tangent(float(u[0])) * (self.speed / seg.length))
+
+    def table(self) -> PathTable | None:
+        """The segments as arrays; None if a segment turns the hand."""
+        if any(w.any() for _, w in self._turns):
+            return None
+        return _table(False, self, self.speed, self._bounds, self.segments, self.rotation)
+
+
+def _table(
+    velocity_line: bool,
+    path: HandPath,
+    speed: float,
+    bounds: NDArray[np.float64],
+    segments: Sequence[Segment],
+    rotation: NDArray[np.float64],
+) -> PathTable:
+    """A :class:`PathTable`: a line's start and step, an arc's centre, radius and cross."""
+    lines = [s.kind == "line" for s in segments]
+    origin = [s.start if line else s.center for s, line in zip(segments, lines, strict=True)]
+    delta = [
+        s.end - s.start if line else s.start - s.center
+        for s, line in zip(segments, lines, strict=True)
+    ]
+    start = np.asarray(path.position(0.0), dtype=float)
+    velocity = getattr(path, "velocity", np.zeros(3))
+
+    def rows(x: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+        return np.ascontiguousarray(np.reshape(x, (-1, 3)), dtype=float)
+
+    return PathTable(
+        velocity_line, np.array(start), np.array(velocity, dtype=float), float(path.duration),
+        float(speed), np.ascontiguousarray(bounds, dtype=float),
+        np.array([LINE if line else ARC for line in lines], dtype=np.int64),
+        rows(origin), rows(delta),
+        rows([np.cross(s.axis, d) for s, d in zip(segments, delta, strict=True)]),
+        np.array([s.angle for s in segments], dtype=float),
+        np.ascontiguousarray(rotation, dtype=float),
+    )  # fmt: skip
 
 
 #: Keys of a scenario's ``[path]`` table for a straight line.

@@ -10,7 +10,8 @@
 - :mod:`~multipreview.kernels.amsip`: the fused AMSIP evaluator pass per configuration;
 - :mod:`~multipreview.kernels.clearing`: clearing niching of the GA;
 - :mod:`~multipreview.kernels.peaks`: the GA's peaks with their hill-valley tests;
-- :mod:`~multipreview.kernels.transition`: the points of a transition check;
+- :mod:`~multipreview.kernels.path`: a constant-orientation hand path as arrays, its positions;
+- :mod:`~multipreview.kernels.transition`: the transition check of a move, and its points;
 - :mod:`~multipreview.kernels.planning`: the global reference's DP step with checked moves;
 - :mod:`~multipreview.kernels.control`: the control law (Eqs. 27-28, the barriers, NNLS).
 

@@ -1,24 +1,65 @@
-"""The points of a transition check: chart solve, retry from the nearer end, link distance.
+"""A transition check, compiled: its points, and the whole certified check of a move.
 
-The same maths as ``TransitionCheck._solve`` on a chart field whose evaluator is the
-fast one with every link-obstacle pair in closed form
-(:mod:`multipreview.preview.transition`): each point is solved from its warm start
-(the straight-line interpolation), and a point whose chart fails from there is
-solved again from the nearer end of the move; where it converged, its distance is
-the smallest signed link-obstacle distance, -inf outside the joint limits or where
-it did not converge.
+The same maths as :class:`multipreview.preview.transition.TransitionCheck` (its
+module docstring) on a chart field whose evaluator is the fast one with every
+link-obstacle pair in closed form.
+
+- :func:`move_points`: each point is solved from its warm start (the straight-line
+  interpolation), and a point whose chart fails from there is solved again from the
+  nearer end of the move; where it converged, its distance is the smallest signed
+  link-obstacle distance, -inf outside the joint limits or where it did not
+  converge (``TransitionCheck._solve``).
+- :func:`move_times`: when the arm is at a fraction of the move (``TransitionCheck.times``).
+- :func:`check_move`: ``TransitionCheck.check`` in one call, on a path given as a
+  :class:`~multipreview.kernels.path.PathTable`: the first points at most
+  ``max_step`` apart, then every uncertified segment halved, the points and their
+  order as the Python loop's.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from multipreview.kernels import CONVERGED, NO_NRT
-from multipreview.kernels.chart import chart_newton
+from multipreview.kernels.amsip import AmsipProblem
+from multipreview.kernels.chart import ChartProblem, chart_newton
 from multipreview.kernels.distance import link_distances
 from multipreview.kernels.field import row_scratch
 from multipreview.kernels.kinematics import chain_frames
+from multipreview.kernels.path import PathTable, path_point
+
+
+class MoveProblem(NamedTuple):
+    """Everything :func:`check_move` needs but the move.
+
+    Attributes:
+        chart: the chart's problem (its Newton cap is used for every point).
+        amsip: the evaluator's problem (the link distances).
+        path: the hand path.
+        lower, upper: ``(n,)`` joint limits [rad].
+        vmax: ``(n,)`` joint speed limits [rad/s].
+        radii: ``(n,)`` the Lipschitz radii r_j [m] (``lipschitz_radii``).
+        K_v: the null-space gain [1/s].
+        max_step: largest joint change between the first points [rad].
+        min_step: joint change below which an uncertified segment is unsafe [rad].
+        min_fraction: smallest fraction of the move between two points.
+    """
+
+    chart: ChartProblem
+    amsip: AmsipProblem
+    path: PathTable
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    vmax: NDArray[np.float64]
+    radii: NDArray[np.float64]
+    K_v: float
+    max_step: float
+    min_step: float
+    min_fraction: float
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
@@ -60,3 +101,110 @@ def move_points(Q, Z, f, q_a, q_b, cp, P, R, ap, lower, upper, d_out):
         ok = st == CONVERGED
         d_out[k] = min_distance(Q[k], ap, sc.amsip, sc.dists, lower, upper) if ok else -np.inf
     return retries
+
+
+#: :func:`_certify`'s verdicts on the points so far.
+_UNSAFE, _SAFE, _SPLIT = 0, 1, 2
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def move_times(f, T_v, K_v, t_a, t_b, out):
+    """Write when the arm is at fractions ``f (N,)`` of the move into ``out (N,)`` [s].
+
+    ``t_a + min(t_b - t_a, max(-ln(1 - f) / K_v, f T_v))``: exponential convergence
+    at the gain ``K_v`` [1/s], or the slowest joint's time ``T_v`` [s] at its limit.
+    """
+    for k in range(f.shape[0]):
+        expo = -np.log1p(-min(f[k], 1.0)) / max(K_v, 1e-9)
+        out[k] = t_a + min(t_b - t_a, max(expo, f[k] * T_v))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _round(f, q_a, q_b, t_a, t_b, T_v, mp, Q, d):
+    """Solve the points ``f (N,)`` of the move into ``Q (N, n)``, ``d (N,)``; the retries."""
+    N, n = Q.shape
+    tt = np.empty(N)
+    move_times(f, T_v, mp.K_v, t_a, t_b, tt)
+    dq = q_b - q_a
+    Z = np.empty((N, mp.chart.red.shape[0]))
+    P, R = np.empty((N, 3)), np.empty((N, 3, 3))
+    for k in range(N):
+        for j in range(n):
+            Q[k, j] = q_a[j] + f[k] * dq[j]
+        for i in range(Z.shape[1]):
+            Z[k, i] = Q[k, mp.chart.red[i]]
+        path_point(mp.path, tt[k], P[k])
+        R[k] = mp.path.rotation
+    return move_points(Q, Z, f, q_a, q_b, mp.chart, P, R, mp.amsip, mp.lower, mp.upper, d)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _certify(f, Q, d, mp, bad):
+    """The verdict on the points so far; marks in ``bad`` the segments to halve.
+
+    Unsafe: a point failed or touches (d <= 0), or a segment left uncertified is
+    finer than ``min_step`` in every joint or than ``min_fraction`` (a jump between
+    branches). Safe: every segment has ``d_a + d_b > sum_j r_j |q_b,j - q_a,j|``.
+    """
+    for k in range(d.shape[0]):
+        if not np.isfinite(d[k]) or d[k] <= 0:
+            return _UNSAFE
+    split = False
+    for i in range(d.shape[0] - 1):
+        bound, widest = 0.0, 0.0
+        for j in range(Q.shape[1]):
+            step = abs(Q[i + 1, j] - Q[i, j])
+            bound += step * mp.radii[j]
+            widest = max(widest, step)
+        bad[i] = d[i] + d[i + 1] <= bound
+        if bad[i]:
+            if f[i + 1] - f[i] < mp.min_fraction or widest < mp.min_step:
+                return _UNSAFE
+            split = True
+    return _SPLIT if split else _SAFE
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _merge(f, Q, d, bad, fm, Qm, dm):
+    """The points with each halved segment's midpoint inserted, in order of f."""
+    N = f.shape[0] + fm.shape[0]
+    f2, Q2, d2 = np.empty(N), np.empty((N, Q.shape[1])), np.empty(N)
+    k = m = 0
+    for i in range(f.shape[0]):
+        f2[k], Q2[k], d2[k] = f[i], Q[i], d[i]
+        k += 1
+        if i < bad.shape[0] and bad[i]:
+            f2[k], Q2[k], d2[k] = fm[m], Qm[m], dm[m]
+            k, m = k + 1, m + 1
+    return f2, Q2, d2
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def check_move(q_a, t_a, q_b, t_b, mp):
+    """``TransitionCheck.check`` of the move ``q_a`` at ``t_a`` -> ``q_b`` at ``t_b`` [rad, s].
+
+    Returns ``(safe, reachable, rows, min_distance [m])`` (``MoveCheck``'s fields).
+    """
+    span, T_v = 0.0, 0.0
+    for j in range(q_a.shape[0]):
+        dq = abs(q_b[j] - q_a[j])
+        if not dq <= mp.vmax[j] * (t_b - t_a) + 1e-12:
+            return False, False, 0, np.inf
+        span, T_v = max(span, dq), max(T_v, dq / mp.vmax[j])
+    m = max(1, int(np.ceil(span / mp.max_step)))
+    f = np.empty(m + 1)
+    for i in range(m):
+        f[i] = i * (1.0 / m)  # np.linspace(0, 1, m + 1)
+    f[m] = 1.0
+    Q, d = np.empty((m + 1, q_a.shape[0])), np.empty(m + 1)
+    rows = m + 1 + _round(f, q_a, q_b, t_a, t_b, T_v, mp, Q, d)
+    while True:
+        bad = np.zeros(f.shape[0] - 1, dtype=np.bool_)
+        verdict = _certify(f, Q, d, mp, bad)
+        if verdict != _SPLIT:
+            return verdict == _SAFE, True, rows, d.min()
+        at = np.flatnonzero(bad)
+        fm = 0.5 * (f[at] + f[at + 1])
+        Qm, dm = np.empty((at.shape[0], Q.shape[1])), np.empty(at.shape[0])
+        rows += at.shape[0] + _round(fm, q_a, q_b, t_a, t_b, T_v, mp, Qm, dm)
+        f, Q, d = _merge(f, Q, d, bad, fm, Qm, dm)

@@ -12,9 +12,14 @@ every link-obstacle distance in closed form (the fast evaluator's capsules again
 boxes, spheres, capsules, cylinders): the potential's gradient is taken on the
 kernel's distances, with no Coal call.
 
-**The transition check's points** (issue 12, item 1): :class:`CompiledPoints` solves
-the points of a move as ``TransitionCheck._solve`` does, in one call of
-:func:`multipreview.kernels.transition.move_points`, on the same condition.
+**The transition check** (issue 12, item 1): :class:`CompiledPoints` solves the
+points of a move as ``TransitionCheck._solve`` does, in one call of
+:func:`multipreview.kernels.transition.move_points`, on the same condition;
+:class:`CompiledMoves` makes the whole ``TransitionCheck.check`` of a move (its
+rounds of points and their certification) in one call of
+:func:`multipreview.kernels.transition.check_move`, where the hand path has a
+kernel table (:meth:`multipreview.path.HandPath.table`). :func:`move_times` is the
+check's timing of a move, for both.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from multipreview.evaluator.fast import FastEvaluator
 from multipreview.field import ChartField
 from multipreview.kernels import control as K
 from multipreview.kernels import transition as KT
+from multipreview.kernels.path import PathTable
 from multipreview.preview.base import Gains, rows_error, task_error
 
 
@@ -132,6 +138,62 @@ class CompiledPoints:
         )  # fmt: skip
         self.field.evaluations += Q.shape[0] + retries
         return MovePoints(Q, d, int(retries))
+
+
+class CompiledMoves:
+    """``TransitionCheck.check`` of a move in one kernel call (the same verdicts and rows).
+
+    Attributes:
+        problem: the kernel's fixed inputs (:class:`~multipreview.kernels.transition.MoveProblem`).
+    """
+
+    def __init__(
+        self,
+        points: CompiledPoints,
+        path: PathTable,
+        radii: NDArray[np.float64],
+        K_v: float,
+        steps: tuple[float, float, float],
+    ) -> None:
+        """The kernel's inputs: the compiled points', the path's table and the check's.
+
+        Args:
+            points: the compiled points (field, evaluator, joint limits).
+            path: the hand path's kernel table.
+            radii: ``(n,)`` the Lipschitz radii r_j [m].
+            K_v: the null-space gain [1/s].
+            steps: ``(max_step, min_step [rad], min_fraction)`` of the check.
+        """
+        self.field = points.field
+        self.problem = KT.MoveProblem(
+            points.field.fast.problem, points.evaluator.problem, path, *points._limits,
+            np.ascontiguousarray(points.field.robot.velocity_limit, dtype=float),
+            np.ascontiguousarray(radii, dtype=float), float(K_v), *map(float, steps),
+        )  # fmt: skip
+
+    def check(
+        self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float
+    ) -> tuple[bool, bool, int, float]:
+        """``(safe, reachable, rows, min_distance [m])`` of a move.
+
+        The move is ``q_a`` at ``t_a`` -> ``q_b`` at ``t_b`` (configurations [rad], [s]).
+        """
+        safe, reachable, rows, d = KT.check_move(
+            np.ascontiguousarray(q_a, dtype=float), float(t_a),
+            np.ascontiguousarray(q_b, dtype=float), float(t_b), self.problem,
+        )  # fmt: skip
+        self.field.evaluations += rows
+        return bool(safe), bool(reachable), int(rows), float(d)
+
+
+def move_times(
+    f: NDArray[np.float64], T_v: float, K_v: float, t_a: float, t_b: float
+) -> NDArray[np.float64]:
+    """When the arm is at fractions ``f (N,)`` of a move [s] (``kernels.transition.move_times``)."""
+    out = np.empty(np.size(f))
+    KT.move_times(np.ascontiguousarray(f, dtype=float).ravel(), float(T_v), float(K_v),
+                  float(t_a), float(t_b), out)  # fmt: skip
+    return out
 
 
 class CompiledLaw:

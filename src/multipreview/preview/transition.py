@@ -40,7 +40,7 @@ from multipreview.evaluator import link_shapes
 from multipreview.evaluator.fast import analytic_distances
 from multipreview.field import ChartField
 from multipreview.path import HandPath
-from multipreview.preview.compiled import CompiledPoints
+from multipreview.preview.compiled import CompiledMoves, CompiledPoints, move_times
 from multipreview.robot import Robot
 
 #: Smallest fraction of a move between two checked points: a segment whose solved
@@ -115,6 +115,7 @@ class TransitionCheck:
         K_v: float,
         config: TransitionConfig | None = None,
         points: CompiledPoints | Literal["auto"] | None = "auto",
+        moves: Literal["auto"] | None = "auto",
     ) -> None:
         """Set up.
 
@@ -126,6 +127,11 @@ class TransitionCheck:
             points: the compiled solve of the points (the same results), None for the
                 Python one; ``"auto"`` compiles it where the field allows
                 (:func:`~multipreview.evaluator.fast.analytic_distances`).
+            moves: ``"auto"``: the whole check of a move in one kernel call
+                (:class:`~multipreview.preview.compiled.CompiledMoves`, the same
+                verdicts and rows) where the points are compiled and the path has a
+                kernel table (:meth:`~multipreview.path.HandPath.table`); None: the
+                Python loop over rounds of points.
         """
         if points == "auto":
             points = CompiledPoints(field) if analytic_distances(field.evaluator) else None
@@ -136,6 +142,13 @@ class TransitionCheck:
         self.radii = lipschitz_radii(field.robot)
         self.vmax = field.robot.velocity_limit
         self.rows = 0
+        table = path.table() if moves == "auto" and points is not None else None
+        steps = (*np.radians([self.config.max_step_deg, self.config.min_step_deg]), MIN_FRACTION)
+        self.moves = (
+            None
+            if table is None or points is None
+            else CompiledMoves(points, table, self.radii, self.K_v, steps)
+        )
 
     def reachable(self, q_a: NDArray[np.float64], q_b: NDArray[np.float64], dt: float) -> bool:
         """Every joint within its speed limit over ``dt`` [s] (all joints: IK branches)."""
@@ -151,9 +164,7 @@ class TransitionCheck:
     ) -> NDArray[np.float64]:
         """When the arm is at fraction ``f`` of the move (module docstring) [s]."""
         T_v = float(np.max(np.abs(q_b - q_a) / self.vmax))
-        with np.errstate(divide="ignore"):
-            expo = -np.log1p(-np.minimum(f, 1.0)) / max(self.K_v, 1e-9)
-        return np.asarray(t_a + np.minimum(t_b - t_a, np.maximum(expo, f * T_v)))
+        return move_times(f, T_v, self.K_v, t_a, t_b)
 
     def distances_along(
         self,
@@ -210,6 +221,10 @@ class TransitionCheck:
         self, q_a: NDArray[np.float64], t_a: float, q_b: NDArray[np.float64], t_b: float
     ) -> MoveCheck:
         """Check the move ``q_a`` at ``t_a`` -> ``q_b`` at ``t_b`` (both solved configurations)."""
+        if self.moves is not None:
+            out = MoveCheck(*self.moves.check(q_a, t_a, q_b, t_b))
+            self.rows += out.rows
+            return out
         rows0 = self.rows
         if not self.reachable(q_a, q_b, t_b - t_a):
             return MoveCheck(False, False, 0, float("inf"))
