@@ -31,7 +31,13 @@ def assert_close(actual: ArrayLike, expected: ArrayLike, tol: float, what: str =
 
 
 def blocked_planar_scenario(tmp_path, extra: str = "", name: str = "blocked-scenario.toml"):
-    """planar4's scenario with a wall across the upper path (no safe way past it there).
+    """planar4's scenario with a wall round the upper end of the path: blocked from there.
+
+    The wall (x 0.6 - 1.2 m, y 0.1 - 0.7 m) holds every point within 0.2 m (link 4's
+    length) of the hand once the hand is above y = 0.3 m (t = 14 s), so joint J4, the
+    tip of link 3, is inside it whatever the configuration: no safe way to the end.
+    (The wall before 2026-12-15, x 0.5 - 1.2, y 0.25 - 0.75 m, left a way under it that
+    every controller took; only the one-start planner's maps missed it.)
 
     Args:
         tmp_path: where to write the scene and scenario files.
@@ -48,7 +54,7 @@ def blocked_planar_scenario(tmp_path, extra: str = "", name: str = "blocked-scen
         "safety_distance = 0.08\n"
         '[[shapes]]\nname = "target"\ntype = "box"\nsize = [0.3, 1.2, 0.2]\n'
         "xyz = [1.05, 0.0, 0.0]\n"
-        '[[shapes]]\nname = "wall"\ntype = "box"\nsize = [0.7, 0.5, 0.2]\nxyz = [0.85, 0.5, 0.0]\n'
+        '[[shapes]]\nname = "wall"\ntype = "box"\nsize = [0.6, 0.6, 0.2]\nxyz = [0.9, 0.4, 0.0]\n'
     )
     scenarios = Path(__file__).resolve().parents[1] / "scenarios"
     text = (scenarios / "planar4.toml").read_text().replace('file = "planar4"', f'file = "{scene}"')

@@ -207,8 +207,11 @@ def test_global_reference_calls_a_blocked_scene_infeasible(tmp_path):
     path = blocked_planar_scenario(tmp_path)
     scen = load_scenario(path)
     field = scen.field()
-    plan = plan_global(field, scen.path, scen.initial_configuration, 1.0, np.radians(4.0))
-    assert not plan.complete and plan.times[-1] < scen.duration
+    for starts in (1, 20):  # one flood start, and the default's 20
+        plan = plan_global(
+            field, scen.path, scen.initial_configuration, 1.0, np.radians(4.0), starts=starts
+        )
+        assert not plan.complete and plan.times[-1] < 14.0
     ctrl = scen.controller("GlobalReference")
     assert isinstance(ctrl, GlobalReference)
     run = simulate(scen, ctrl)
@@ -244,8 +247,9 @@ def test_global_reference_with_the_local_term_adds_the_gradient_step():
 
     scen = load_scenario("planar4")
     field, cfg = scen.field(), GlobalConfig(step_deg=6.0)
-    plain = GlobalReference(scen.path, field, config=cfg)
+    plain = GlobalReference(scen.path, field, config=dataclasses.replace(cfg, local=0.0))
     local = GlobalReference(scen.path, field, config=dataclasses.replace(cfg, local=2.0))
+    assert GlobalConfig().local == 1.0  # the preview controllers' default
     q = scen.initial_configuration
     for t in (0.0, 3.0):
         state = ControlState(t, Configuration(scen.robot, q))

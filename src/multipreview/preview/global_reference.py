@@ -47,18 +47,23 @@ class GlobalConfig:
         stage: DP stage interval [s].
         step_deg: grid step [deg].
         lead: the plan is followed this far ahead of the current time [s].
-        local: as ``[controller.preview].local``: add this many times the local
-            method's step ``gain * grad S`` at the present configuration (NoPreview's,
-            ``[controller.no_preview]``) to ``q_ref``, so that the plan chooses where
-            to go and the gradient climbs where the arm is (0: track the plan alone).
-        branch_starts: floods per stage map (:func:`branch_maps`' ``starts``).
+        local: as ``[controller.preview].local`` (the same default, 1): add this many
+            times the local method's step ``gain * grad S`` at the present
+            configuration (NoPreview's, ``[controller.no_preview]``) to ``q_ref``, so
+            that the plan chooses where to go and the gradient climbs where the arm
+            is, as in the preview controllers (0: track the plan alone, the
+            default before 2026-12-15).
+        branch_starts: floods per stage map (:func:`branch_maps`' ``starts``; 20:
+            with one, the maps lose the arm's branch at narrow passages, on
+            pa10-paper at 15 s; 1 was the default before 2026-12-15). The suite's
+            feasibility labels are planned with this default.
     """
 
     stage: float = 1.0
     step_deg: float = 2.0
     lead: float = 0.5
-    local: float = 0.0
-    branch_starts: int = 1
+    local: float = 1.0
+    branch_starts: int = 20
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -2,8 +2,9 @@
 
 A scenario is ``feasible`` when the offline dynamic programme of
 :func:`multipreview.preview.global_reference.plan_global` (stages every 1 s and at the
-path's end, grid 2 deg) finds a sequence of safe cells (S > 0), joined by safe moves
-within the speed limits, on the arm's branch to the end of the path (``plan.complete``);
+path's end, grid 2 deg, the global reference's flood starts per stage map) finds a
+sequence of safe cells (S > 0), joined by safe moves within the speed limits, on the
+arm's branch to the end of the path (``plan.complete``);
 ``infeasible`` when it raises (the start's cell is not safe, or q(0) is not found) or
 ends early;
 ``unknown`` when it does not finish within the time-out (it runs
@@ -42,17 +43,25 @@ class Label(NamedTuple):
     seconds: float
 
 
-def plan_outcome(scenario_file: str, starts: int = 1) -> tuple[LabelName, str]:
+def default_starts() -> int:
+    """The flood starts of the labels' stage maps: the global reference's default."""
+    from multipreview.preview.global_reference import GlobalConfig
+
+    return GlobalConfig().branch_starts
+
+
+def plan_outcome(scenario_file: str, starts: int | None = None) -> tuple[LabelName, str]:
     """Plan the whole path with the global reference; the label and its reason.
 
     The one place that uses the planner (the lead adapts it when the planner gains
     move checks). ``starts``: the stage maps' flood starts
-    (:func:`~multipreview.preview.global_reference.branch_maps`; the stored labels
-    are the default's, 1).
+    (:func:`~multipreview.preview.global_reference.branch_maps`; None:
+    :func:`default_starts`, with which the stored labels are planned).
     """
     from multipreview.preview.global_reference import plan_global
     from multipreview.scenario import load_scenario
 
+    starts = default_starts() if starts is None else starts
     scen = load_scenario(scenario_file)
     try:
         plan = plan_global(scen.field(), scen.path, scen.initial_configuration, starts=starts)
@@ -172,7 +181,8 @@ def label_suite(
         lab = feasibility(f, timeout_s)
         doc = {"scenario": Path(f).stem, "label": lab.label, "reason": lab.reason,
                "seconds": round(lab.seconds, 2), "timeout_s": timeout_s,
-               "planner": "plan_global, stage 1 s and the path end, grid 2 deg"}  # fmt: skip
+               "planner": "plan_global, stage 1 s and the path end, grid 2 deg, "
+                          f"{default_starts()} flood starts per stage map"}  # fmt: skip
         tmp = label_path(f).with_suffix(".tmp")
         tmp.write_text(json.dumps(doc, indent=2) + "\n")
         tmp.replace(label_path(f))
