@@ -260,13 +260,14 @@ class MultiPreview(Controller):
         for ga, tf in zip(self.gas, self.future_times(state.t), strict=True):
             ga.solve(self.path.target(float(tf)), fresh=True)
 
-    def _own_basin(self, i: int, prev: Peak, tf: float) -> Peak:
+    def _own_basin(self, i: int, prev: Peak, target: HandTarget) -> Peak:
         """The local optimum of the arm's own basin at ``t_i*``, climbed from the last one.
 
         The last one is used if it still continues the previous stage's (within
         reach on every joint), else the climb starts from the previous stage's.
+        ``target`` is the hand target at ``t_i*``.
         """
-        ga, target = self.gas[i], self.path.target(tf)
+        ga = self.gas[i]
         last = self._local[i]
         near = last is not None and bool(np.all(np.abs(last.q - prev.q) <= self.reach))
         local = ga.climb(last if near and last is not None else prev, target, h=0.02)
@@ -284,7 +285,7 @@ class MultiPreview(Controller):
         for i, tf in enumerate(self.future_times(state.t)):
             target = self.path.target(float(tf))
             peaks = self._ga_peaks(i, target)
-            local = self._own_basin(i, prev, float(tf))
+            local = self._own_basin(i, prev, target)
             if np.isfinite(local.S):
                 prev = local
             held = self._field.solve_from(hold.z, target, hold.q)
