@@ -28,18 +28,22 @@ from multipreview.suite.report import paired
 
 ROOT = Path(__file__).resolve().parents[1]
 BUDGETS = "MultiPreview@preview.rotate=true@ga.hill_cache=10"
-GLOBAL_LOCAL = "GlobalReference@global.local=1"
-GLOBAL_BEST = "GlobalReference@global.local=1@global.branch_starts=20"
+#: the global reference's variants (its defaults since 2026-12-15: local = 1, 20 starts)
+GLOBAL_NO_LOCAL = "GlobalReference@global.local=0"
+GLOBAL_ONE_START = "GlobalReference@global.branch_starts=1"
+GLOBAL_PLAN = "GlobalReference@global.local=0@global.branch_starts=1"
 LABEL = {
-    GLOBAL_LOCAL: "GlobalReference, local = 1",
-    GLOBAL_BEST: "GlobalReference, local = 1, 20 flood starts",
+    "GlobalReference": "GlobalReference (default: local = 1, 20 flood starts)",
+    GLOBAL_NO_LOCAL: "GlobalReference, local = 0",
+    GLOBAL_ONE_START: "GlobalReference, one flood start",
+    GLOBAL_PLAN: "GlobalReference, plan alone, one start (the previous default)",
     "SinglePreview@preview.local=0": "SinglePreview, Eq. 27 (local = 0)",
     "MultiPreview@preview.local=0": "MultiPreview, Eq. 27 (local = 0)",
     BUDGETS: "MultiPreview, rotate + hill cache",
 }
 OURS = ["NoPreview", "SinglePreview", "MultiPreview", "SinglePreview@preview.local=0",
-        "MultiPreview@preview.local=0", BUDGETS, "GlobalReference", GLOBAL_LOCAL,
-        GLOBAL_BEST]  # fmt: skip
+        "MultiPreview@preview.local=0", BUDGETS, "GlobalReference", GLOBAL_NO_LOCAL,
+        GLOBAL_ONE_START, GLOBAL_PLAN]  # fmt: skip
 PEERS = ["NoPreview", "MultiPreview", "GlobalReference", "PinkBarrier", "MinkAvoid"]
 DESIGNED = ["pa10-paper", "planar4", "pa10-trap", "planar4-trap"]
 #: a previous sweep's controllers, renamed for the pairs (its defaults had local = 1)
@@ -51,8 +55,8 @@ PAIRS = [("MultiPreview", "SinglePreview"), ("MultiPreview", "NoPreview"),
          ("SinglePreview", "NoPreview"), ("GlobalReference", "MultiPreview"),
          ("MultiPreview", "MultiPreview@preview.local=0"),
          ("SinglePreview", "SinglePreview@preview.local=0"), (BUDGETS, "MultiPreview"),
-         (GLOBAL_LOCAL, "MultiPreview"), (GLOBAL_LOCAL, "GlobalReference"),
-         (GLOBAL_BEST, "MultiPreview"), (GLOBAL_BEST, GLOBAL_LOCAL),
+         ("GlobalReference", GLOBAL_NO_LOCAL), ("GlobalReference", GLOBAL_ONE_START),
+         (GLOBAL_PLAN, "MultiPreview"),
          *((old.split(" ")[0], old) for old in PREVIOUS.values())]  # fmt: skip
 HEADER = ("| robot | controller | completed (feasible) | rate | 95 % CI | mean S (full) | "
           "runs with a collision | min Phi | hand error [mm] | step [ms] |\n"

@@ -23,6 +23,12 @@ solved configurations differ by less than ``min_step`` in every joint; a segment
 still uncertified then, a chart that fails to converge, or a configuration outside
 the limits makes the move unsafe. A jump of the chart to another inverse-kinematics
 branch between two points is a large ``|q_b - q_a|`` and is never certified.
+
+Where the evaluator has every distance in closed form, the points of a round are
+one kernel call (:class:`~multipreview.preview.compiled.CompiledPoints`); where the
+hand path also has a kernel table (a constant orientation), the whole check of a
+move is one (:class:`~multipreview.preview.compiled.CompiledMoves`). Both give the
+Python loop's points, verdicts and rows, bit for bit.
 """
 
 from __future__ import annotations
