@@ -1,13 +1,15 @@
-"""How the suite's feasibility labels would change with more flood starts per stage map.
+"""How the suite's feasibility labels would change with another number of flood starts.
 
-The stored labels (``NAME.label.json``) come from the global planner with one flood
-start per stage map. This script plans every scenario of the given lists again with
-``--starts`` starts (:func:`multipreview.preview.global_reference.branch_maps`),
-writes no label, and prints the scenarios whose label would change, with the
-planner's reasons. Runs in this process, one scenario at a time (no time-out).
+The stored labels (``NAME.label.json``) come from the global planner with its
+default flood starts per stage map (20 since 2026-12-15; 1 before, when this script
+found the 16 scenes that 20 starts relabel). This script plans every scenario of the
+given lists again with ``--starts`` starts
+(:func:`multipreview.preview.global_reference.branch_maps`), writes no label, and
+prints the scenarios whose label would change, with the planner's reasons. Runs in
+this process, one scenario at a time (no time-out).
 
-Usage: ``python benchmarks/label_check.py [LIST.txt ...] [--starts 20]``
-(default: the designed list and the generated suite's interleaved list).
+Usage: ``python benchmarks/label_check.py [LIST.txt ...] [--starts 1]``
+(default: the designed list and the generated suite's interleaved list, one start).
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ def scenario_files(lists: list[Path]) -> list[Path]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("lists", nargs="*", type=Path, default=LISTS)
-    parser.add_argument("--starts", type=int, default=20, help="flood starts per stage map")
+    parser.add_argument("--starts", type=int, default=1, help="flood starts per stage map")
     args = parser.parse_args()
     files = scenario_files(args.lists)
     flips, t0 = [], time.perf_counter()

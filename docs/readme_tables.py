@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from multipreview.scenario import load_scenario
-from multipreview.suite.report import paired
+from multipreview.suite.report import paired, results_with_labels
 
 ROOT = Path(__file__).resolve().parents[1]
 BUDGETS = "MultiPreview@preview.rotate=true@ga.hill_cache=10"
@@ -135,8 +135,11 @@ def blocks(report: dict[str, Any], rows: list[dict[str, str]]) -> dict[str, str]
 
 
 def load(sweep: Path, previous: Path | None) -> tuple[dict[str, Any], list[dict[str, str]]]:
-    """``report.json`` and ``results.csv`` of a sweep, with a previous sweep's rows renamed."""
-    rows = _read(sweep / "results.csv")
+    """``report.json`` and ``results.csv`` of a sweep, and a previous sweep's rows renamed.
+
+    The sweep's rows carry the labels stored now (as in the report).
+    """
+    rows = results_with_labels(sweep)
     if previous is not None:
         rows += [{**r, "controller": PREVIOUS[r["controller"]]}
                  for r in _read(previous) if r["controller"] in PREVIOUS]  # fmt: skip

@@ -81,15 +81,16 @@ def test_threaded_benchmark_runs():
         assert v["ticks"] > 0 and v["control_median_s"] > 0 and 0 <= v["late_share"] <= 1
 
 
-def test_label_check_finds_the_relabelled_paper_scene():
+def test_label_check_finds_the_scene_one_start_mislabels():
     designed = BENCH.parent / "suites" / "designed" / "list.txt"
     out = subprocess.run(
-        [sys.executable, str(BENCH / "label_check.py"), str(designed), "--starts", "20"],
+        [sys.executable, str(BENCH / "label_check.py"), str(designed), "--starts", "1"],
         capture_output=True, text=True, check=True, timeout=600,
     )  # fmt: skip
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["bench"] == "label_check" and result["scenarios"] == 4
-    assert {f["scenario"]: f["new"] for f in result["flips"]} == {"pa10-paper": "feasible"}
+    # one start loses pa10-paper's branch at 15 s (the labels are planned with 20)
+    assert {f["scenario"]: f["new"] for f in result["flips"]} == {"pa10-paper": "infeasible"}
 
 
 def test_ga_benchmark_runs():

@@ -128,3 +128,15 @@ def test_a_sweep_takes_controller_variants(scenes, tmp_path):
     # a misspelt setting is refused before any run, not one error row per job
     with pytest.raises(SuiteError, match=r"unknown key\(s\) 'blnd'"):
         make_jobs(scenes, ["MultiPreview@preview.blnd=mean"], [0])
+
+
+def test_sweep_json_records_a_file_once_however_it_is_spelt(tmp_path, monkeypatch):
+    from multipreview.suite.sweep import _record_inputs, sweep_inputs
+
+    root = Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(root)
+    spellings = ["scenarios/planar4.toml", "suites/../scenarios/planar4.toml",
+                 str(root / "scenarios" / "planar4.toml")]  # fmt: skip
+    _record_inputs(tmp_path, spellings[:2], ["NoPreview"], [0], None)
+    _record_inputs(tmp_path, spellings[2:] + ["pa10-paper"], ["NoPreview"], [0], None)
+    assert sweep_inputs(tmp_path)["scenarios"] == ["pa10-paper", "scenarios/planar4.toml"]

@@ -5,9 +5,11 @@ whole path known in advance, choose the redundant-joint values at stage times
 ``t_k = k * stage`` (and the path's end) to maximise the sum of S, under the same
 reachability (each redundant joint moves at most its speed limit times the stage
 interval), on a grid of the redundant joints. It is the optimum of the sum of S at
-the stage cells only: the arm then tracks the plan's interpolation, with no local
-climb, and on the suite of 2026-12-14 its mean S (full) was below multi preview's on
-79 of 86 scenes. A reference for feasibility, not an upper bound on S.
+the stage cells only; the arm tracks the plan's interpolation plus, by default, the
+local method's gradient step (``local``), as the preview controllers do. On the
+suite of 2026-12-15 (101 scenes) its mean S (full) was above multi preview's on 65
+and below on 36, and 0.0028 below on the mean; with the plan alone (``local = 0``)
+below on 93. A reference for feasibility (it labels the suite), not an upper bound on S.
 
 The stage maps are maps of the arm's own inverse-kinematics branch: each is
 flooded from a configuration of the previous one, so that the plan is one that

@@ -82,8 +82,8 @@ class PreviewConfig:
             (NoPreview's, ``[controller.no_preview]``) to ``q_ref``, so that the
             preview chooses where to go and the local gradient climbs where the arm
             is (alone, the attraction holds an arm that starts inside ``d_s`` at the
-            safety term's barrier). Default 1: on the suite of 2026-12-14 it raised
-            mean S (full) over ``local = 0`` on 85 of 86 scenes, for single and for
+            safety term's barrier). Default 1: on the suite of 2026-12-15 it raised
+            mean S (full) over ``local = 0`` on 99 of 101 scenes, for single and for
             multi preview (README, "Reproducing the paper").
         rotate: a work budget: each period only one GA steps (GA ``n mod p`` at period
             n), and the others' peaks are those of their last step (found at a target

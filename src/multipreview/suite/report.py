@@ -166,19 +166,30 @@ def _robot_stats(
     }
 
 
+def results_with_labels(out: Path) -> list[dict[str, str]]:
+    """The rows of ``out/results.csv``, each with its scene's label as stored now.
+
+    A scene labelled (or relabelled) after its runs gets the label now stored beside
+    its file (one of the sweep's recorded inputs); a scene with none keeps the row's.
+    """
+    rows = read_results(out / "results.csv")
+    files = sweep_inputs(out).get("scenarios", [])
+    current = {Path(f).stem: read_label(f) for f in files if Path(f).is_file()}
+    for r in rows:
+        r["feasible"] = current.get(r["scenario"]) or r["feasible"]
+    return rows
+
+
 def build_report(out: Path) -> dict[str, Any]:
     """The ``report.json`` document of ``out/results.csv``.
 
     Raises:
         SuiteError: no results.
     """
-    rows = read_results(out / "results.csv")
+    rows = results_with_labels(out)
+    files = sweep_inputs(out).get("scenarios", [])
     if not rows:
         raise SuiteError(f"{out / 'results.csv'}: no results to report (run a sweep first)")
-    files = sweep_inputs(out).get("scenarios", [])
-    current = {Path(f).stem: read_label(f) for f in files if Path(f).is_file()}
-    for r in rows:  # a scene labelled (or relabelled) after its runs: the label now stored
-        r["feasible"] = current.get(r["scenario"]) or r["feasible"]
     names = sorted({r["controller"] for r in rows})
     robots = sorted({r["robot"] or "(not loaded)" for r in rows})
     by_scene = {r["scenario"]: r["feasible"] or "unlabelled" for r in rows}

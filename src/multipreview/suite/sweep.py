@@ -194,13 +194,33 @@ def _record_inputs(
     seeds: Sequence[int],
     duration: float | None,
 ) -> None:
-    """Add this sweep's inputs to ``out/sweep.json`` (read by the report)."""
+    """Add this sweep's inputs to ``out/sweep.json`` (read by the report).
+
+    Scenario files are recorded in one spelling each (:func:`canonical_path`), so
+    that two lists naming a file by different paths record it once.
+    """
     path = out / "sweep.json"
     doc: dict[str, Any] = json.loads(path.read_text()) if path.is_file() else {}
-    for key, new in (("scenarios", files), ("controllers", controllers), ("seeds", seeds)):
-        doc[key] = sorted(set(doc.get(key, [])) | set(new))
+    inputs = (("scenarios", [canonical_path(f) for f in files]), ("controllers", controllers),
+              ("seeds", seeds))  # fmt: skip
+    for key, new in inputs:
+        old = doc.get(key, [])
+        doc[key] = sorted(set(map(canonical_path, old) if key == "scenarios" else old) | set(new))
     doc["duration_s"] = duration
     path.write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def canonical_path(scenario_file: str) -> str:
+    """One spelling of a scenario file's path, for ``sweep.json``.
+
+    Relative to the working directory if the file lies inside it, else absolute,
+    with ``..`` resolved; a spec that is not a file (a shipped name) is kept.
+    """
+    p = Path(scenario_file)
+    if not p.is_file():
+        return scenario_file
+    full, here = p.resolve(), Path.cwd().resolve()
+    return str(full.relative_to(here)) if full.is_relative_to(here) else str(full)
 
 
 def sweep_inputs(out: Path) -> dict[str, Any]:
