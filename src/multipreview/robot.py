@@ -199,6 +199,13 @@ BUILTIN_ARG_RULES: dict[str, dict[str, ArgRule]] = {
         **{f"l{i}": _LENGTH for i in range(1, 5)},
         "radius": ArgRule(1, 0.0, 1.0, "the link radius [m]"),
         "base_xyz": _XYZ,
+        **{
+            f"j{i}_{end}": ArgRule(
+                1, -math.pi - 1e-9, math.pi + 1e-9, f"J{i}'s {end} limit [rad], in [-pi, pi]"
+            )
+            for i in range(1, 5)
+            for end in ("lower", "upper")
+        },
     },
 }
 
