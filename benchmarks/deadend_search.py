@@ -81,7 +81,7 @@ from scipy import ndimage
 
 from multipreview.distribution import AMSIPMap, amsip_map
 from multipreview.preview.global_reference import branch_maps, plan_global, stage_times
-from multipreview.scenario import Scenario, load_scenario
+from multipreview.scenario import Scenario, ScenarioError, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "out" / "deadend"
@@ -378,11 +378,15 @@ def _box_distance(c: NDArray[np.float64], h: NDArray[np.float64], p: NDArray[np.
 
 @dataclass
 class Candidate:
-    """A generated scene: its index, path and boxes ((x, y, sx, sy) [m])."""
+    """A generated scene: its index, path, boxes ((x, y, sx, sy) [m]) and joint limits.
+
+    ``limits``: planar4 xacro arguments ``j3_upper`` etc. [rad] (empty: -pi, pi).
+    """
 
     index: int
     path: str
     boxes: list[tuple[float, float, float, float]]
+    limits: dict[str, float] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -415,7 +419,38 @@ FLOOR_X, FLOOR_Y, FLOOR_SIZE = (0.0, 0.6), (-0.75, -0.15), (0.05, 0.35)
 #: the "free" ranges. Use it with ``--paths up16,up20``.
 BAR_X0, BAR_X1, BAR_Y, BAR_T = (0.0, 0.4), (0.55, 0.8), (0.05, 0.45), (0.03, 0.12)
 
-FAMILIES = ("free", "shelfpost", "corridor", "bar")
+#: Family "shelflimit" (idea: a death of A that S does not foreshadow; S knows no joint
+#: limit, so a limit that sweeps over A's cells cuts them while their S is still high): a
+#: shelf as in "shelfpost" (SHELF_*, above or below), with probability POST_P one post
+#: (POST_*), and limits of the free joints J3, J4 (planar4's xacro arguments; J1, J2
+#: keep -pi, pi so the map's grid and its wrap stay as they are): each of J3's upper,
+#: J3's lower, J4's lower and J4's upper limit is drawn with the probability and from the
+#: range [deg] of LIMIT_DRAWS, redrawn until every joint's range is >= LIMIT_MIN_RANGE.
+POST_P = 0.3
+LIMIT_DRAWS: dict[str, tuple[float, float, float]] = {
+    "j3_upper": (0.7, -30.0, 150.0),
+    "j3_lower": (0.5, -150.0, 30.0),
+    "j4_lower": (0.5, -170.0, -40.0),
+    "j4_upper": (0.5, -120.0, -5.0),
+}
+LIMIT_MIN_RANGE = 20.0
+
+FAMILIES = ("free", "shelfpost", "corridor", "bar", "shelflimit")
+
+
+def draw_limits(rng: np.random.Generator) -> dict[str, float]:
+    """Joint limits of the "shelflimit" family [rad], rounded to 0.1 deg."""
+    while True:
+        lim = {}
+        for name, (p, lo, hi) in LIMIT_DRAWS.items():
+            if rng.uniform() < p:
+                lim[name] = round(float(rng.uniform(lo, hi)), 1)
+        rng_ok = all(
+            lim.get(f"j{j}_upper", 180.0) - lim.get(f"j{j}_lower", -180.0) >= LIMIT_MIN_RANGE
+            for j in (3, 4)
+        )
+        if rng_ok:
+            return {k: round(float(np.radians(v)), 6) for k, v in lim.items()}
 
 
 def lower_crossing(h: NDArray[np.float64]) -> float:
@@ -469,7 +504,8 @@ def make_scene(
     - ``shelfpost``: a shelf (SHELF_*; clear of the path by CLEAR_PATH) and 1 or 2
       posts (probabilities 0.6, 0.4; POST_*, clear of the path by CLEAR_POST);
     - ``corridor``: see :data:`CORR_R` (use it with ``--paths up16,up20``);
-    - ``bar``: see :data:`BAR_X0`.
+    - ``bar``: see :data:`BAR_X0`;
+    - ``shelflimit``: see :data:`POST_P`.
 
     Boxes are not rotated, 0.2 m thick (the planar links are at z = 0), never overlap
     the target block, and are redrawn until they satisfy the clearances.
@@ -528,6 +564,11 @@ def make_scene(
         ]
         if rng.uniform() < 0.5:
             boxes.append(_draw_box(rng, hand, CENTRE_X, CENTRE_Y, SIZE, CLEAR_PATH))
+    elif family == "shelflimit":
+        boxes = [_draw_box(rng, hand, SHELF_X, SHELF_Y, SHELF_SIZE, CLEAR_PATH, signed_y=True)]
+        if rng.uniform() < POST_P:
+            boxes.append(_draw_box(rng, hand, POST_X, POST_Y, POST_SIZE, CLEAR_POST))
+        return Candidate(index, path, boxes, draw_limits(rng))
     else:
         raise ValueError(f"unknown family {family!r}; families are {FAMILIES}")
     return Candidate(index, path, boxes)
@@ -571,6 +612,11 @@ def scenario_text(
             "",
             "[robot]",
             'model = "planar4"',
+            *(
+                ["args = { " + ", ".join(f"{k} = {v}" for k, v in cand.limits.items()) + " }"]
+                if cand.limits
+                else []
+            ),
             "",
             "[task]",
             'axes = "x y"',
@@ -593,16 +639,22 @@ def build(cand: Candidate, workdir: Path, step: float) -> tuple[Scenario, list[f
     """Write the candidate's files in ``workdir`` and load it, with q(0) the t = 0 optimum.
 
     q(0) is the best safe cell of the own-branch t = 0 map (grid ``step``) flooded
-    from planar4's guess; with no safe cell, the guess itself.
+    from planar4's guess (clipped to 1 deg inside the candidate's joint limits); with no
+    safe cell, the guess itself.
+
+    Raises:
+        ScenarioError: the guess does not lead to the t = 0 target (an infeasible start).
     """
     workdir.mkdir(parents=True, exist_ok=True)
     (workdir / f"{cand.name}.scene.toml").write_text(scene_text(cand), encoding="utf-8")
     scen_path = workdir / f"{cand.name}.toml"
-    scen_path.write_text(scenario_text(cand, GUESS_DEG, f"{cand.name}.scene.toml"), "utf-8")
+    lo = [np.degrees(cand.limits.get(f"j{j}_lower", -np.pi)) + 1.0 for j in range(1, 5)]
+    hi = [np.degrees(cand.limits.get(f"j{j}_upper", np.pi)) - 1.0 for j in range(1, 5)]
+    guess = [float(np.clip(g, a, b)) for g, a, b in zip(GUESS_DEG, lo, hi, strict=True)]
+    scen_path.write_text(scenario_text(cand, guess, f"{cand.name}.scene.toml"), "utf-8")
     scen = load_scenario(scen_path)
     f = scen.field()
     m0 = branch_maps(f, scen.path, np.array([0.0]), scen.initial_configuration, step)[0]
-    guess = GUESS_DEG
     if np.isfinite(m0.S).any() and m0.S.max() > 0:
         a, b = np.unravel_index(int(np.argmax(m0.S)), m0.S.shape)
         guess = [float(v) for v in np.degrees(m0.Q[a, b])]
@@ -630,18 +682,21 @@ MIN_SPLIT = 3
 
 
 def robust_branch_maps(
-    scen: Scenario, times: NDArray[np.float64], step: float, helpers: list[AMSIPMap]
+    scen: Scenario, times: NDArray[np.float64], step: float, helpers: list[AMSIPMap] | None
 ) -> list[AMSIPMap]:
     """Own-branch maps that do not lose the branch.
 
     Flooded as ``branch_maps`` does, and also from the best cell of every safe
-    component of ``helpers[k]`` (the coarse maps of the same stages) whose
-    configuration is on the arm's branch (J4 < 0).
+    component of ``helpers[k]`` (the coarse maps of the same stages; with no helpers,
+    the previous stage's map of this flood) whose configuration is on the arm's branch
+    (J4 < 0).
 
     ``branch_maps`` floods each stage from the previous stage's best cells; where none
     of them converges at the new target it floods from a configuration of the old one,
     and on the fine grid whole stages came out empty (no cell) while the coarse map of
-    the same stage had safe cells: the flood had lost the branch, not the scene.
+    the same stage had safe cells: the flood had lost the branch, not the scene. With
+    joint limits on J3, J4 it loses it on the screening grid too: when the previous
+    stage's best cells (all in one basin) cross a limit, none converges.
     """
     f = scen.field()
     red = f.redundant_index
@@ -653,8 +708,8 @@ def robust_branch_maps(
         sol = f.configurations(seeds[:, red], target, seeds)
         ok = np.flatnonzero(sol.converged)
         starts = [sol.Q[ok[0]]] if ok.size else []
-        h = helpers[k]
-        lab, n = ndimage.label(h.S > 0, structure=EIGHT)
+        h = helpers[k] if helpers is not None else (maps[-1] if maps else None)
+        lab, n = ndimage.label(h.S > 0, structure=EIGHT) if h is not None else (None, 0)
         for c in range(1, n + 1):
             cells = np.argwhere(lab == c)
             a, b = cells[int(np.argmax(h.S[lab == c]))]
@@ -673,16 +728,21 @@ def robust_branch_maps(
 
 
 def analyse(
-    scen: Scenario, step_deg: float, wrap: bool, helpers: list[AMSIPMap] | None = None
+    scen: Scenario,
+    step_deg: float,
+    wrap: bool,
+    helpers: list[AMSIPMap] | None = None,
+    robust: bool = False,
 ) -> Analysis:
     """Own-branch maps at 1 s stages, their components and dead lines.
 
-    With ``helpers`` (coarse maps of the same stages), :func:`robust_branch_maps`.
+    With ``helpers`` (coarse maps of the same stages) or ``robust``,
+    :func:`robust_branch_maps` (helped by the previous stage without helpers).
     """
     f = scen.field()
     q0 = scen.initial_configuration
     times = stage_times(scen.duration, 1.0)
-    if helpers is None:
+    if helpers is None and not robust:
         maps = branch_maps(f, scen.path, times, q0, np.radians(step_deg))
     else:
         maps = robust_branch_maps(scen, times, np.radians(step_deg), helpers)
@@ -867,8 +927,13 @@ def main(argv: list[str] | None = None) -> int:
                 f"{len(stats['window_ok'])}, coarse pass {stats['coarse_pass']}",
                 flush=True,
             )
-        scen, guess = build(cand, work, np.radians(2.0))
-        an = analyse(scen, args.coarse, wrap)
+        try:
+            scen, guess = build(cand, work, np.radians(2.0))
+        except ScenarioError:
+            stats["scenes"] += 1
+            stats["infeasible_start"] += 1
+            continue
+        an = analyse(scen, args.coarse, wrap, robust=bool(cand.limits))
         stats["scenes"] += 1
         if not an.st.c0:
             stats["infeasible_start"] += 1
@@ -902,7 +967,8 @@ def main(argv: list[str] | None = None) -> int:
         stats["coarse_pass"] += 1
         tr = passing[0]
         print(
-            f"[{i}] {cand.path} boxes {cand.boxes}: coarse pass t_sw {tr.t_sw} t_c {tr.t_c}",
+            f"[{i}] {cand.path} boxes {cand.boxes} limits {cand.limits}: coarse pass "
+            f"t_sw {tr.t_sw} t_c {tr.t_c}",
             flush=True,
         )
         ver = verify(scen, args.fine, wrap, an.maps)
@@ -911,6 +977,7 @@ def main(argv: list[str] | None = None) -> int:
             "name": cand.name,
             "path": cand.path,
             "boxes": cand.boxes,
+            "limits_deg": {k: round(float(np.degrees(v)), 1) for k, v in cand.limits.items()},
             "q0_deg": [round(v, 3) for v in guess],
             "coarse": trap_summary(tr),
             "verify": ver,
