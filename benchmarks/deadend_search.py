@@ -238,6 +238,7 @@ class Trap:
         ok_window: t_c - 9 < t_sw < t_c - 3.
         ok_better: A better than B at every stage tau in [3 s, t_sw + 3 s].
         passes: ok_window and ok_better and q0_in_A.
+        sides: per stage, each cell's side: 1 A, 2 B, 0 neither.
     """
 
     k_sw: int
@@ -253,6 +254,7 @@ class Trap:
     ok_window: bool = False
     ok_better: bool = False
     passes: bool = False
+    sides: list[NDArray[np.int8]] = field(default_factory=list, repr=False)
 
 
 def dead_lines(st: Structure, maps: list[AMSIPMap], cell0: tuple[int, int]) -> list[Trap]:
@@ -324,6 +326,7 @@ def _trap(
         tr.bestB.append(float(S[b].max()) if b.any() else float("-inf"))
         tr.cellsA.append(int(a.sum()))
         tr.cellsB.append(int(b.sum()))
+    tr.sides = sides
     tr.q0_in_A = bool(sides[0][cell0] == 1)
     bu = -1.0
     for k in range(K):
@@ -681,15 +684,34 @@ class Analysis:
 MIN_SPLIT = 3
 
 
+#: :func:`helper_starts` adds up to this many safe cells, spread over the helper's safe set.
+SPREAD = 24
+
+
+def helper_starts(h: AMSIPMap) -> list[NDArray[np.float64]]:
+    """Flood starts from a helper map: its safe cells on the arm's branch (J4 < 0).
+
+    The best cell of every safe component and up to :data:`SPREAD` more, evenly spread
+    over the safe cells (a joint limit can cut a component into pieces that one flood,
+    which stops at barred cells, does not cross).
+    """
+    safe = (h.S > 0) & (h.Q[..., 3] < 0)
+    lab, n = ndimage.label(safe, structure=EIGHT)
+    cells = [np.argwhere(lab == c)[int(np.argmax(h.S[lab == c]))] for c in range(1, n + 1)]
+    every = np.argwhere(safe)
+    if every.size:
+        cells += list(every[:: max(1, len(every) // SPREAD)])
+    return [np.array(h.Q[a, b]) for a, b in cells]
+
+
 def robust_branch_maps(
     scen: Scenario, times: NDArray[np.float64], step: float, helpers: list[AMSIPMap] | None
 ) -> list[AMSIPMap]:
     """Own-branch maps that do not lose the branch.
 
-    Flooded as ``branch_maps`` does, and also from the best cell of every safe
-    component of ``helpers[k]`` (the coarse maps of the same stages; with no helpers,
-    the previous stage's map of this flood) whose configuration is on the arm's branch
-    (J4 < 0).
+    Flooded as ``branch_maps`` does, and also from :func:`helper_starts` of
+    ``helpers[k]`` (the coarse maps of the same stages; with no helpers, the previous
+    stage's map of this flood).
 
     ``branch_maps`` floods each stage from the previous stage's best cells; where none
     of them converges at the new target it floods from a configuration of the old one,
@@ -709,12 +731,8 @@ def robust_branch_maps(
         ok = np.flatnonzero(sol.converged)
         starts = [sol.Q[ok[0]]] if ok.size else []
         h = helpers[k] if helpers is not None else (maps[-1] if maps else None)
-        lab, n = ndimage.label(h.S > 0, structure=EIGHT) if h is not None else (None, 0)
-        for c in range(1, n + 1):
-            cells = np.argwhere(lab == c)
-            a, b = cells[int(np.argmax(h.S[lab == c]))]
-            if h.Q[a, b, 3] < 0:
-                starts.append(np.array(h.Q[a, b]))
+        if h is not None:
+            starts += helper_starts(h)
         if not starts:
             starts = [seeds[0]]
         m = amsip_map(f, target, step=step, starts=starts)
