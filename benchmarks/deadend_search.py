@@ -438,14 +438,26 @@ LIMIT_DRAWS: dict[str, tuple[float, float, float]] = {
 }
 LIMIT_MIN_RANGE = 20.0
 
-FAMILIES = ("free", "shelfpost", "corridor", "bar", "shelflimit")
+#: Family "traplimit" (narrowed from a probe: masking the unlimited own-branch maps of
+#: planar4-trap's shelf and of planar4's post by 3,551 draws of LIMIT_DRAWS, the
+#: criterion passed 8 times, all with the shelf, a path up, and J3's upper limit in
+#: 104-122 deg, where elbow-up's best cells are, J3 107-123 deg): planar4-trap's shelf
+#: (centre TRAP_SHELF[:2], sides TRAP_SHELF[2:]) with each number moved by up to
+#: TRAP_JITTER [m], J3's upper limit always, uniform in TRAP_J3_UPPER [deg], the other
+#: three limits as in LIMIT_DRAWS. Use it with ``--paths up16,up20``.
+TRAP_SHELF, TRAP_JITTER = (0.25, 0.4, 0.3, 0.45), 0.05
+TRAP_J3_UPPER = (95.0, 130.0)
+
+FAMILIES = ("free", "shelfpost", "corridor", "bar", "shelflimit", "traplimit")
 
 
-def draw_limits(rng: np.random.Generator) -> dict[str, float]:
-    """Joint limits of the "shelflimit" family [rad], rounded to 0.1 deg."""
+def draw_limits(
+    rng: np.random.Generator, draws: dict[str, tuple[float, float, float]] = LIMIT_DRAWS
+) -> dict[str, float]:
+    """Joint limits [rad], rounded to 0.1 deg: ``draws`` maps a limit to (probability, range)."""
     while True:
         lim = {}
-        for name, (p, lo, hi) in LIMIT_DRAWS.items():
+        for name, (p, lo, hi) in draws.items():
             if rng.uniform() < p:
                 lim[name] = round(float(rng.uniform(lo, hi)), 1)
         rng_ok = all(
@@ -508,7 +520,8 @@ def make_scene(
       posts (probabilities 0.6, 0.4; POST_*, clear of the path by CLEAR_POST);
     - ``corridor``: see :data:`CORR_R` (use it with ``--paths up16,up20``);
     - ``bar``: see :data:`BAR_X0`;
-    - ``shelflimit``: see :data:`POST_P`.
+    - ``shelflimit``: see :data:`POST_P`;
+    - ``traplimit``: see :data:`TRAP_SHELF`.
 
     Boxes are not rotated, 0.2 m thick (the planar links are at z = 0), never overlap
     the target block, and are redrawn until they satisfy the clearances.
@@ -572,6 +585,10 @@ def make_scene(
         if rng.uniform() < POST_P:
             boxes.append(_draw_box(rng, hand, POST_X, POST_Y, POST_SIZE, CLEAR_POST))
         return Candidate(index, path, boxes, draw_limits(rng))
+    elif family == "traplimit":
+        c = [round(v + float(rng.uniform(-TRAP_JITTER, TRAP_JITTER)), 3) for v in TRAP_SHELF]
+        draws = {**LIMIT_DRAWS, "j3_upper": (1.0, *TRAP_J3_UPPER)}
+        return Candidate(index, path, [(c[0], c[1], c[2], c[3])], draw_limits(rng, draws))
     else:
         raise ValueError(f"unknown family {family!r}; families are {FAMILIES}")
     return Candidate(index, path, boxes)
