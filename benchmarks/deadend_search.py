@@ -79,7 +79,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from multipreview.distribution import AMSIPMap, amsip_map
+from multipreview.distribution import JOINT_LIMIT_CELL, AMSIPMap, amsip_map
 from multipreview.preview.global_reference import branch_maps, plan_global, stage_times
 from multipreview.scenario import Scenario, ScenarioError, load_scenario
 
@@ -683,6 +683,16 @@ def build(cand: Candidate, workdir: Path, step: float) -> tuple[Scenario, list[f
     return scen, guess
 
 
+def free_twin(cand: Candidate, guess: list[float], workdir: Path) -> Scenario | None:
+    """The candidate without its joint limits, with the same q(0) guess (None: no limits)."""
+    if not cand.limits:
+        return None
+    free = Candidate(cand.index, cand.path, cand.boxes)
+    path = workdir / f"{cand.name}-free.toml"
+    path.write_text(scenario_text(free, guess, f"{cand.name}.scene.toml"), "utf-8")
+    return load_scenario(path)
+
+
 # --------------------------------------------------------------------------- checks
 
 
@@ -705,16 +715,25 @@ MIN_SPLIT = 3
 SPREAD = 24
 
 
+#: :func:`helper_starts` also takes up to this many cells of every safe component.
+PER_COMPONENT = 4
+
+
 def helper_starts(h: AMSIPMap) -> list[NDArray[np.float64]]:
     """Flood starts from a helper map: its safe cells on the arm's branch (J4 < 0).
 
-    The best cell of every safe component and up to :data:`SPREAD` more, evenly spread
-    over the safe cells (a joint limit can cut a component into pieces that one flood,
-    which stops at barred cells, does not cross).
+    The best cell and up to :data:`PER_COMPONENT` - 1 more (spread) of every safe
+    component, and up to :data:`SPREAD` more, evenly spread over the safe cells (a joint
+    limit can cut a component into pieces that one flood, which stops at barred cells,
+    does not cross).
     """
     safe = (h.S > 0) & (h.Q[..., 3] < 0)
     lab, n = ndimage.label(safe, structure=EIGHT)
-    cells = [np.argwhere(lab == c)[int(np.argmax(h.S[lab == c]))] for c in range(1, n + 1)]
+    cells = []
+    for c in range(1, n + 1):
+        mine = np.argwhere(lab == c)
+        cells.append(mine[int(np.argmax(h.S[lab == c]))])
+        cells += list(mine[:: max(1, len(mine) // (PER_COMPONENT - 1))][: PER_COMPONENT - 1])
     every = np.argwhere(safe)
     if every.size:
         cells += list(every[:: max(1, len(every) // SPREAD)])
@@ -727,8 +746,11 @@ def robust_branch_maps(
     """Own-branch maps that do not lose the branch.
 
     Flooded as ``branch_maps`` does, and also from :func:`helper_starts` of
-    ``helpers[k]`` (the coarse maps of the same stages; with no helpers, the previous
-    stage's map of this flood).
+    ``helpers[k]`` (the coarse maps of the same stages, if given) and of the previous
+    stage's map of this flood (without it, a pocket of A that the coarse map misses and
+    whose cells are not among the previous stage's 10 best was lost: on traplimit #71 the
+    1-deg maps had no A cell from 12 s while a flood from the arm's own configuration
+    found 36 safe cells at 12 s and 25 at 13 s, joined to B at 14 s).
 
     ``branch_maps`` floods each stage from the previous stage's best cells; where none
     of them converges at the new target it floods from a configuration of the old one,
@@ -747,9 +769,10 @@ def robust_branch_maps(
         sol = f.configurations(seeds[:, red], target, seeds)
         ok = np.flatnonzero(sol.converged)
         starts = [sol.Q[ok[0]]] if ok.size else []
-        h = helpers[k] if helpers is not None else (maps[-1] if maps else None)
-        if h is not None:
-            starts += helper_starts(h)
+        if helpers is not None:
+            starts += helper_starts(helpers[k])
+        if maps:
+            starts += helper_starts(maps[-1])
         if not starts:
             starts = [seeds[0]]
         m = amsip_map(f, target, step=step, starts=starts)
@@ -762,22 +785,46 @@ def robust_branch_maps(
     return maps
 
 
+def masked(maps: list[AMSIPMap], scen: Scenario) -> list[AMSIPMap]:
+    """Maps with S = -inf (cause joint limit) where a cell is outside ``scen``'s limits."""
+    lo, hi = scen.robot.lower, scen.robot.upper
+    out = []
+    for m in maps:
+        bad = np.isfinite(m.S) & np.any((m.Q < lo) | (m.Q > hi), axis=-1)
+        out.append(
+            m._replace(
+                S=np.where(bad, -np.inf, m.S),
+                cause=np.where(bad, np.int8(JOINT_LIMIT_CELL), m.cause).astype(np.int8),
+            )
+        )
+    return out
+
+
 def analyse(
     scen: Scenario,
     step_deg: float,
     wrap: bool,
     helpers: list[AMSIPMap] | None = None,
     robust: bool = False,
+    free: Scenario | None = None,
 ) -> Analysis:
     """Own-branch maps at 1 s stages, their components and dead lines.
 
     With ``helpers`` (coarse maps of the same stages) or ``robust``,
-    :func:`robust_branch_maps` (helped by the previous stage without helpers).
+    :func:`robust_branch_maps` (helped by the previous stage without helpers). With
+    ``free`` (the same scene and q(0) without ``scen``'s joint limits), the maps are
+    ``free``'s, :func:`masked` by ``scen``'s limits: a flood of the limited chart stops
+    at barred cells and misses pockets of the branch (on traplimit #71 the limited
+    1-deg maps had no A cell at 13 s where a flood from the arm's own configuration
+    found 25), the flood without limits covers the whole branch, and the mask is exact
+    where J4's upper limit is < 0 (one configuration of the branch per cell).
     """
     f = scen.field()
     q0 = scen.initial_configuration
     times = stage_times(scen.duration, 1.0)
-    if helpers is None and not robust:
+    if free is not None:
+        maps = masked(robust_branch_maps(free, times, np.radians(step_deg), helpers), scen)
+    elif helpers is None and not robust:
         maps = branch_maps(f, scen.path, times, q0, np.radians(step_deg))
     else:
         maps = robust_branch_maps(scen, times, np.radians(step_deg), helpers)
@@ -867,15 +914,22 @@ def run_controllers(scen_path: Path, out: Path, controllers: str) -> dict[str, A
     return res
 
 
-def verify(scen: Scenario, fine: float, wrap: bool, coarse: list[AMSIPMap]) -> dict[str, Any]:
+def verify(
+    scen: Scenario,
+    fine: float,
+    wrap: bool,
+    coarse: list[AMSIPMap],
+    free: Scenario | None = None,
+) -> dict[str, Any]:
     """Step 3: the criterion on the fine grid, plan_global, and no way from A after t_sw.
 
     The fine maps are :func:`robust_branch_maps` (helped by the coarse ones); plan_global
     is run on them, and also as the GlobalReference controller runs it (its own
-    ``branch_maps``), reported as ``plan_default_*``.
+    ``branch_maps``), reported as ``plan_default_*``. With ``free``, the maps are
+    ``free``'s masked by ``scen``'s limits (see :func:`analyse`).
     """
     gp0 = plan_global(scen.field(), scen.path, scen.initial_configuration)
-    an = analyse(scen, fine, wrap, helpers=coarse)
+    an = analyse(scen, fine, wrap, helpers=coarse, free=free)
     res: dict[str, Any] = {
         "fine_traps": [trap_summary(t) for t in an.traps if t.passes],
         "plan_default_complete": bool(gp0.complete),
@@ -968,7 +1022,8 @@ def main(argv: list[str] | None = None) -> int:
             stats["scenes"] += 1
             stats["infeasible_start"] += 1
             continue
-        an = analyse(scen, args.coarse, wrap, robust=bool(cand.limits))
+        free = free_twin(cand, guess, work)
+        an = analyse(scen, args.coarse, wrap, robust=bool(cand.limits), free=free)
         stats["scenes"] += 1
         if not an.st.c0:
             stats["infeasible_start"] += 1
@@ -1006,7 +1061,7 @@ def main(argv: list[str] | None = None) -> int:
             f"t_sw {tr.t_sw} t_c {tr.t_c}",
             flush=True,
         )
-        ver = verify(scen, args.fine, wrap, an.maps)
+        ver = verify(scen, args.fine, wrap, an.maps, free)
         rec = {
             "index": i,
             "name": cand.name,
