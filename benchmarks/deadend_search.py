@@ -49,7 +49,18 @@ its reverse, or a 20 s one from y = -0.5 to 0.5 m), plus
   post just outside L(t), where straight links 1-2 meet the 0.5 m circle round the
   hand, at a random time; optionally a box below;
 - ``bar``: a thin horizontal bar above the shoulder (from the near misses of the
-  first two), and optionally one more box.
+  first two), and optionally one more box;
+- ``shelflimit``: a shelf, maybe a post, and random limits of J3 and J4 (planar4's
+  xacro arguments ``j3_upper`` etc.), for a death of A that S does not foreshadow;
+- ``traplimit``: planar4-trap's shelf jittered, J3's upper limit always (95-130 deg).
+
+Candidates with joint limits are analysed on the own-branch maps of the same scene and
+q(0) *without* limits, masked by the limits (:func:`masked`; the limited chart's flood
+stops at barred cells and misses pockets of the branch), screened and re-checked alike.
+What the controllers did on the 11 traplimit scenes that passed (seed 0, n 400): see
+scenarios/planar4-deadend.toml; on 6 of them every preview controller stayed in A and
+got out after t_c through cells the 1 s stages do not link: the criterion's dead end
+can be an artefact of the staging.
 
 q(0) of a scene is the best safe cell of its own-branch t = 0 map (2 deg), flooded
 from planar4's q(0) guess (elbow up, J4 < 0), as planar4's q(0) is that map's optimum.
