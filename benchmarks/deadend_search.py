@@ -59,8 +59,9 @@ q(0) *without* limits, masked by the limits (:func:`masked`; the limited chart's
 stops at barred cells and misses pockets of the branch), screened and re-checked alike.
 What the controllers did on the 11 traplimit scenes that passed (seed 0, n 400): see
 scenarios/planar4-deadend.toml; on 6 of them every preview controller stayed in A and
-got out after t_c through cells the 1 s stages do not link: the criterion's dead end
-can be an artefact of the staging.
+got out after t_c through configurations whose cells are unsafe, barred or unlinked on
+the 1-degree, 1 s maps: a pocket bounded by a limit thins to a sliver the grid does not
+resolve, and the criterion's dead end is then an artefact of the maps.
 
 q(0) of a scene is the best safe cell of its own-branch t = 0 map (2 deg), flooded
 from planar4's q(0) guess (elbow up, J4 < 0), as planar4's q(0) is that map's optimum.
