@@ -49,7 +49,19 @@ its reverse, or a 20 s one from y = -0.5 to 0.5 m), plus
   post just outside L(t), where straight links 1-2 meet the 0.5 m circle round the
   hand, at a random time; optionally a box below;
 - ``bar``: a thin horizontal bar above the shoulder (from the near misses of the
-  first two), and optionally one more box.
+  first two), and optionally one more box;
+- ``shelflimit``: a shelf, maybe a post, and random limits of J3 and J4 (planar4's
+  xacro arguments ``j3_upper`` etc.), for a death of A that S does not foreshadow;
+- ``traplimit``: planar4-trap's shelf jittered, J3's upper limit always (95-130 deg).
+
+Candidates with joint limits are analysed on the own-branch maps of the same scene and
+q(0) *without* limits, masked by the limits (:func:`masked`; the limited chart's flood
+stops at barred cells and misses pockets of the branch), screened and re-checked alike.
+What the controllers did on the 11 traplimit scenes that passed (seed 0, n 400): see
+scenarios/planar4-deadend.toml; on 6 of them every preview controller stayed in A and
+got out after t_c through configurations whose cells are unsafe, barred or unlinked on
+the 1-degree, 1 s maps: a pocket bounded by a limit thins to a sliver the grid does not
+resolve, and the criterion's dead end is then an artefact of the maps.
 
 q(0) of a scene is the best safe cell of its own-branch t = 0 map (2 deg), flooded
 from planar4's q(0) guess (elbow up, J4 < 0), as planar4's q(0) is that map's optimum.
@@ -79,9 +91,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from multipreview.distribution import AMSIPMap, amsip_map
+from multipreview.distribution import JOINT_LIMIT_CELL, AMSIPMap, amsip_map
 from multipreview.preview.global_reference import branch_maps, plan_global, stage_times
-from multipreview.scenario import Scenario, load_scenario
+from multipreview.scenario import Scenario, ScenarioError, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "out" / "deadend"
@@ -238,6 +250,7 @@ class Trap:
         ok_window: t_c - 9 < t_sw < t_c - 3.
         ok_better: A better than B at every stage tau in [3 s, t_sw + 3 s].
         passes: ok_window and ok_better and q0_in_A.
+        sides: per stage, each cell's side: 1 A, 2 B, 0 neither.
     """
 
     k_sw: int
@@ -253,6 +266,7 @@ class Trap:
     ok_window: bool = False
     ok_better: bool = False
     passes: bool = False
+    sides: list[NDArray[np.int8]] = field(default_factory=list, repr=False)
 
 
 def dead_lines(st: Structure, maps: list[AMSIPMap], cell0: tuple[int, int]) -> list[Trap]:
@@ -324,6 +338,7 @@ def _trap(
         tr.bestB.append(float(S[b].max()) if b.any() else float("-inf"))
         tr.cellsA.append(int(a.sum()))
         tr.cellsB.append(int(b.sum()))
+    tr.sides = sides
     tr.q0_in_A = bool(sides[0][cell0] == 1)
     bu = -1.0
     for k in range(K):
@@ -378,11 +393,15 @@ def _box_distance(c: NDArray[np.float64], h: NDArray[np.float64], p: NDArray[np.
 
 @dataclass
 class Candidate:
-    """A generated scene: its index, path and boxes ((x, y, sx, sy) [m])."""
+    """A generated scene: its index, path, boxes ((x, y, sx, sy) [m]) and joint limits.
+
+    ``limits``: planar4 xacro arguments ``j3_upper`` etc. [rad] (empty: -pi, pi).
+    """
 
     index: int
     path: str
     boxes: list[tuple[float, float, float, float]]
+    limits: dict[str, float] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -415,7 +434,50 @@ FLOOR_X, FLOOR_Y, FLOOR_SIZE = (0.0, 0.6), (-0.75, -0.15), (0.05, 0.35)
 #: the "free" ranges. Use it with ``--paths up16,up20``.
 BAR_X0, BAR_X1, BAR_Y, BAR_T = (0.0, 0.4), (0.55, 0.8), (0.05, 0.45), (0.03, 0.12)
 
-FAMILIES = ("free", "shelfpost", "corridor", "bar")
+#: Family "shelflimit" (idea: a death of A that S does not foreshadow; S knows no joint
+#: limit, so a limit that sweeps over A's cells cuts them while their S is still high): a
+#: shelf as in "shelfpost" (SHELF_*, above or below), with probability POST_P one post
+#: (POST_*), and limits of the free joints J3, J4 (planar4's xacro arguments; J1, J2
+#: keep -pi, pi so the map's grid and its wrap stay as they are): each of J3's upper,
+#: J3's lower, J4's lower and J4's upper limit is drawn with the probability and from the
+#: range [deg] of LIMIT_DRAWS, redrawn until every joint's range is >= LIMIT_MIN_RANGE.
+POST_P = 0.3
+LIMIT_DRAWS: dict[str, tuple[float, float, float]] = {
+    "j3_upper": (0.7, -30.0, 150.0),
+    "j3_lower": (0.5, -150.0, 30.0),
+    "j4_lower": (0.5, -170.0, -40.0),
+    "j4_upper": (0.5, -120.0, -5.0),
+}
+LIMIT_MIN_RANGE = 20.0
+
+#: Family "traplimit" (narrowed from a probe: masking the unlimited own-branch maps of
+#: planar4-trap's shelf and of planar4's post by 3,551 draws of LIMIT_DRAWS, the
+#: criterion passed 8 times, all with the shelf, a path up, and J3's upper limit in
+#: 104-122 deg, where elbow-up's best cells are, J3 107-123 deg): planar4-trap's shelf
+#: (centre TRAP_SHELF[:2], sides TRAP_SHELF[2:]) with each number moved by up to
+#: TRAP_JITTER [m], J3's upper limit always, uniform in TRAP_J3_UPPER [deg], the other
+#: three limits as in LIMIT_DRAWS. Use it with ``--paths up16,up20``.
+TRAP_SHELF, TRAP_JITTER = (0.25, 0.4, 0.3, 0.45), 0.05
+TRAP_J3_UPPER = (95.0, 130.0)
+
+FAMILIES = ("free", "shelfpost", "corridor", "bar", "shelflimit", "traplimit")
+
+
+def draw_limits(
+    rng: np.random.Generator, draws: dict[str, tuple[float, float, float]] = LIMIT_DRAWS
+) -> dict[str, float]:
+    """Joint limits [rad], rounded to 0.1 deg: ``draws`` maps a limit to (probability, range)."""
+    while True:
+        lim = {}
+        for name, (p, lo, hi) in draws.items():
+            if rng.uniform() < p:
+                lim[name] = round(float(rng.uniform(lo, hi)), 1)
+        rng_ok = all(
+            lim.get(f"j{j}_upper", 180.0) - lim.get(f"j{j}_lower", -180.0) >= LIMIT_MIN_RANGE
+            for j in (3, 4)
+        )
+        if rng_ok:
+            return {k: round(float(np.radians(v)), 6) for k, v in lim.items()}
 
 
 def lower_crossing(h: NDArray[np.float64]) -> float:
@@ -469,7 +531,9 @@ def make_scene(
     - ``shelfpost``: a shelf (SHELF_*; clear of the path by CLEAR_PATH) and 1 or 2
       posts (probabilities 0.6, 0.4; POST_*, clear of the path by CLEAR_POST);
     - ``corridor``: see :data:`CORR_R` (use it with ``--paths up16,up20``);
-    - ``bar``: see :data:`BAR_X0`.
+    - ``bar``: see :data:`BAR_X0`;
+    - ``shelflimit``: see :data:`POST_P`;
+    - ``traplimit``: see :data:`TRAP_SHELF`.
 
     Boxes are not rotated, 0.2 m thick (the planar links are at z = 0), never overlap
     the target block, and are redrawn until they satisfy the clearances.
@@ -528,6 +592,15 @@ def make_scene(
         ]
         if rng.uniform() < 0.5:
             boxes.append(_draw_box(rng, hand, CENTRE_X, CENTRE_Y, SIZE, CLEAR_PATH))
+    elif family == "shelflimit":
+        boxes = [_draw_box(rng, hand, SHELF_X, SHELF_Y, SHELF_SIZE, CLEAR_PATH, signed_y=True)]
+        if rng.uniform() < POST_P:
+            boxes.append(_draw_box(rng, hand, POST_X, POST_Y, POST_SIZE, CLEAR_POST))
+        return Candidate(index, path, boxes, draw_limits(rng))
+    elif family == "traplimit":
+        c = [round(v + float(rng.uniform(-TRAP_JITTER, TRAP_JITTER)), 3) for v in TRAP_SHELF]
+        draws = {**LIMIT_DRAWS, "j3_upper": (1.0, *TRAP_J3_UPPER)}
+        return Candidate(index, path, [(c[0], c[1], c[2], c[3])], draw_limits(rng, draws))
     else:
         raise ValueError(f"unknown family {family!r}; families are {FAMILIES}")
     return Candidate(index, path, boxes)
@@ -571,6 +644,11 @@ def scenario_text(
             "",
             "[robot]",
             'model = "planar4"',
+            *(
+                ["args = { " + ", ".join(f"{k} = {v}" for k, v in cand.limits.items()) + " }"]
+                if cand.limits
+                else []
+            ),
             "",
             "[task]",
             'axes = "x y"',
@@ -593,22 +671,38 @@ def build(cand: Candidate, workdir: Path, step: float) -> tuple[Scenario, list[f
     """Write the candidate's files in ``workdir`` and load it, with q(0) the t = 0 optimum.
 
     q(0) is the best safe cell of the own-branch t = 0 map (grid ``step``) flooded
-    from planar4's guess; with no safe cell, the guess itself.
+    from planar4's guess (clipped to 1 deg inside the candidate's joint limits); with no
+    safe cell, the guess itself.
+
+    Raises:
+        ScenarioError: the guess does not lead to the t = 0 target (an infeasible start).
     """
     workdir.mkdir(parents=True, exist_ok=True)
     (workdir / f"{cand.name}.scene.toml").write_text(scene_text(cand), encoding="utf-8")
     scen_path = workdir / f"{cand.name}.toml"
-    scen_path.write_text(scenario_text(cand, GUESS_DEG, f"{cand.name}.scene.toml"), "utf-8")
+    lo = [np.degrees(cand.limits.get(f"j{j}_lower", -np.pi)) + 1.0 for j in range(1, 5)]
+    hi = [np.degrees(cand.limits.get(f"j{j}_upper", np.pi)) - 1.0 for j in range(1, 5)]
+    guess = [float(np.clip(g, a, b)) for g, a, b in zip(GUESS_DEG, lo, hi, strict=True)]
+    scen_path.write_text(scenario_text(cand, guess, f"{cand.name}.scene.toml"), "utf-8")
     scen = load_scenario(scen_path)
     f = scen.field()
     m0 = branch_maps(f, scen.path, np.array([0.0]), scen.initial_configuration, step)[0]
-    guess = GUESS_DEG
     if np.isfinite(m0.S).any() and m0.S.max() > 0:
         a, b = np.unravel_index(int(np.argmax(m0.S)), m0.S.shape)
         guess = [float(v) for v in np.degrees(m0.Q[a, b])]
         scen_path.write_text(scenario_text(cand, guess, f"{cand.name}.scene.toml"), "utf-8")
         scen = load_scenario(scen_path)
     return scen, guess
+
+
+def free_twin(cand: Candidate, guess: list[float], workdir: Path) -> Scenario | None:
+    """The candidate without its joint limits, with the same q(0) guess (None: no limits)."""
+    if not cand.limits:
+        return None
+    free = Candidate(cand.index, cand.path, cand.boxes)
+    path = workdir / f"{cand.name}-free.toml"
+    path.write_text(scenario_text(free, guess, f"{cand.name}.scene.toml"), "utf-8")
+    return load_scenario(path)
 
 
 # --------------------------------------------------------------------------- checks
@@ -629,19 +723,53 @@ class Analysis:
 MIN_SPLIT = 3
 
 
+#: :func:`helper_starts` adds up to this many safe cells, spread over the helper's safe set.
+SPREAD = 24
+
+
+#: :func:`helper_starts` also takes up to this many cells of every safe component.
+PER_COMPONENT = 4
+
+
+def helper_starts(h: AMSIPMap) -> list[NDArray[np.float64]]:
+    """Flood starts from a helper map: its safe cells on the arm's branch (J4 < 0).
+
+    The best cell and up to :data:`PER_COMPONENT` - 1 more (spread) of every safe
+    component, and up to :data:`SPREAD` more, evenly spread over the safe cells (a joint
+    limit can cut a component into pieces that one flood, which stops at barred cells,
+    does not cross).
+    """
+    safe = (h.S > 0) & (h.Q[..., 3] < 0)
+    lab, n = ndimage.label(safe, structure=EIGHT)
+    cells = []
+    for c in range(1, n + 1):
+        mine = np.argwhere(lab == c)
+        cells.append(mine[int(np.argmax(h.S[lab == c]))])
+        cells += list(mine[:: max(1, len(mine) // (PER_COMPONENT - 1))][: PER_COMPONENT - 1])
+    every = np.argwhere(safe)
+    if every.size:
+        cells += list(every[:: max(1, len(every) // SPREAD)])
+    return [np.array(h.Q[a, b]) for a, b in cells]
+
+
 def robust_branch_maps(
-    scen: Scenario, times: NDArray[np.float64], step: float, helpers: list[AMSIPMap]
+    scen: Scenario, times: NDArray[np.float64], step: float, helpers: list[AMSIPMap] | None
 ) -> list[AMSIPMap]:
     """Own-branch maps that do not lose the branch.
 
-    Flooded as ``branch_maps`` does, and also from the best cell of every safe
-    component of ``helpers[k]`` (the coarse maps of the same stages) whose
-    configuration is on the arm's branch (J4 < 0).
+    Flooded as ``branch_maps`` does, and also from :func:`helper_starts` of
+    ``helpers[k]`` (the coarse maps of the same stages, if given) and of the previous
+    stage's map of this flood (without it, a pocket of A that the coarse map misses and
+    whose cells are not among the previous stage's 10 best was lost: on traplimit #71 the
+    1-deg maps had no A cell from 12 s while a flood from the arm's own configuration
+    found 36 safe cells at 12 s and 25 at 13 s, joined to B at 14 s).
 
     ``branch_maps`` floods each stage from the previous stage's best cells; where none
     of them converges at the new target it floods from a configuration of the old one,
     and on the fine grid whole stages came out empty (no cell) while the coarse map of
-    the same stage had safe cells: the flood had lost the branch, not the scene.
+    the same stage had safe cells: the flood had lost the branch, not the scene. With
+    joint limits on J3, J4 it loses it on the screening grid too: when the previous
+    stage's best cells (all in one basin) cross a limit, none converges.
     """
     f = scen.field()
     red = f.redundant_index
@@ -653,13 +781,10 @@ def robust_branch_maps(
         sol = f.configurations(seeds[:, red], target, seeds)
         ok = np.flatnonzero(sol.converged)
         starts = [sol.Q[ok[0]]] if ok.size else []
-        h = helpers[k]
-        lab, n = ndimage.label(h.S > 0, structure=EIGHT)
-        for c in range(1, n + 1):
-            cells = np.argwhere(lab == c)
-            a, b = cells[int(np.argmax(h.S[lab == c]))]
-            if h.Q[a, b, 3] < 0:
-                starts.append(np.array(h.Q[a, b]))
+        if helpers is not None:
+            starts += helper_starts(helpers[k])
+        if maps:
+            starts += helper_starts(maps[-1])
         if not starts:
             starts = [seeds[0]]
         m = amsip_map(f, target, step=step, starts=starts)
@@ -672,17 +797,46 @@ def robust_branch_maps(
     return maps
 
 
+def masked(maps: list[AMSIPMap], scen: Scenario) -> list[AMSIPMap]:
+    """Maps with S = -inf (cause joint limit) where a cell is outside ``scen``'s limits."""
+    lo, hi = scen.robot.lower, scen.robot.upper
+    out = []
+    for m in maps:
+        bad = np.isfinite(m.S) & np.any((m.Q < lo) | (m.Q > hi), axis=-1)
+        out.append(
+            m._replace(
+                S=np.where(bad, -np.inf, m.S),
+                cause=np.where(bad, np.int8(JOINT_LIMIT_CELL), m.cause).astype(np.int8),
+            )
+        )
+    return out
+
+
 def analyse(
-    scen: Scenario, step_deg: float, wrap: bool, helpers: list[AMSIPMap] | None = None
+    scen: Scenario,
+    step_deg: float,
+    wrap: bool,
+    helpers: list[AMSIPMap] | None = None,
+    robust: bool = False,
+    free: Scenario | None = None,
 ) -> Analysis:
     """Own-branch maps at 1 s stages, their components and dead lines.
 
-    With ``helpers`` (coarse maps of the same stages), :func:`robust_branch_maps`.
+    With ``helpers`` (coarse maps of the same stages) or ``robust``,
+    :func:`robust_branch_maps` (helped by the previous stage without helpers). With
+    ``free`` (the same scene and q(0) without ``scen``'s joint limits), the maps are
+    ``free``'s, :func:`masked` by ``scen``'s limits: a flood of the limited chart stops
+    at barred cells and misses pockets of the branch (on traplimit #71 the limited
+    1-deg maps had no A cell at 13 s where a flood from the arm's own configuration
+    found 25), the flood without limits covers the whole branch, and the mask is exact
+    where J4's upper limit is < 0 (one configuration of the branch per cell).
     """
     f = scen.field()
     q0 = scen.initial_configuration
     times = stage_times(scen.duration, 1.0)
-    if helpers is None:
+    if free is not None:
+        maps = masked(robust_branch_maps(free, times, np.radians(step_deg), helpers), scen)
+    elif helpers is None and not robust:
         maps = branch_maps(f, scen.path, times, q0, np.radians(step_deg))
     else:
         maps = robust_branch_maps(scen, times, np.radians(step_deg), helpers)
@@ -772,15 +926,22 @@ def run_controllers(scen_path: Path, out: Path, controllers: str) -> dict[str, A
     return res
 
 
-def verify(scen: Scenario, fine: float, wrap: bool, coarse: list[AMSIPMap]) -> dict[str, Any]:
+def verify(
+    scen: Scenario,
+    fine: float,
+    wrap: bool,
+    coarse: list[AMSIPMap],
+    free: Scenario | None = None,
+) -> dict[str, Any]:
     """Step 3: the criterion on the fine grid, plan_global, and no way from A after t_sw.
 
     The fine maps are :func:`robust_branch_maps` (helped by the coarse ones); plan_global
     is run on them, and also as the GlobalReference controller runs it (its own
-    ``branch_maps``), reported as ``plan_default_*``.
+    ``branch_maps``), reported as ``plan_default_*``. With ``free``, the maps are
+    ``free``'s masked by ``scen``'s limits (see :func:`analyse`).
     """
     gp0 = plan_global(scen.field(), scen.path, scen.initial_configuration)
-    an = analyse(scen, fine, wrap, helpers=coarse)
+    an = analyse(scen, fine, wrap, helpers=coarse, free=free)
     res: dict[str, Any] = {
         "fine_traps": [trap_summary(t) for t in an.traps if t.passes],
         "plan_default_complete": bool(gp0.complete),
@@ -867,8 +1028,14 @@ def main(argv: list[str] | None = None) -> int:
                 f"{len(stats['window_ok'])}, coarse pass {stats['coarse_pass']}",
                 flush=True,
             )
-        scen, guess = build(cand, work, np.radians(2.0))
-        an = analyse(scen, args.coarse, wrap)
+        try:
+            scen, guess = build(cand, work, np.radians(2.0))
+        except ScenarioError:
+            stats["scenes"] += 1
+            stats["infeasible_start"] += 1
+            continue
+        free = free_twin(cand, guess, work)
+        an = analyse(scen, args.coarse, wrap, robust=bool(cand.limits), free=free)
         stats["scenes"] += 1
         if not an.st.c0:
             stats["infeasible_start"] += 1
@@ -902,15 +1069,17 @@ def main(argv: list[str] | None = None) -> int:
         stats["coarse_pass"] += 1
         tr = passing[0]
         print(
-            f"[{i}] {cand.path} boxes {cand.boxes}: coarse pass t_sw {tr.t_sw} t_c {tr.t_c}",
+            f"[{i}] {cand.path} boxes {cand.boxes} limits {cand.limits}: coarse pass "
+            f"t_sw {tr.t_sw} t_c {tr.t_c}",
             flush=True,
         )
-        ver = verify(scen, args.fine, wrap, an.maps)
+        ver = verify(scen, args.fine, wrap, an.maps, free)
         rec = {
             "index": i,
             "name": cand.name,
             "path": cand.path,
             "boxes": cand.boxes,
+            "limits_deg": {k: round(float(np.degrees(v)), 1) for k, v in cand.limits.items()},
             "q0_deg": [round(v, 3) for v in guess],
             "coarse": trap_summary(tr),
             "verify": ver,
