@@ -6,7 +6,8 @@ Rewrites, in README.md, the blocks between ``<!-- TAG -->`` and ``<!-- /TAG -->`
 - ``SUITE``: ours per robot and all robots (``report.json``);
 - ``PEERS``: ours against pink and mink, the same columns;
 - ``PAIRS``: wins / ties / losses on the same scene (``multipreview.suite.report.paired``),
-  including each controller against its run in a previous sweep's ``results.csv``.
+  including each controller against its run in a previous sweep's ``results.csv``;
+- ``DEADEND``: the dead-end suite's runs (``docs/suite-deadend``), per scene.
 
 and prints how many feasible scenes do not last a whole number of seconds (the global
 reference's end stage, README "Multi preview, step by step").
@@ -27,6 +28,8 @@ from multipreview.scenario import load_scenario
 from multipreview.suite.report import paired, results_with_labels
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the dead-end suite's sweep (``multipreview sweep suites/deadend/list.txt``)
+DEADEND_SWEEP = ROOT / "docs" / "suite-deadend"
 BUDGETS = "MultiPreview@preview.rotate=true@ga.hill_cache=10"
 #: the global reference's variants (its defaults since 2026-12-15: local = 1, 20 starts)
 GLOBAL_NO_LOCAL = "GlobalReference@global.local=0"
@@ -128,10 +131,31 @@ def fractional_durations(sweep: Path) -> tuple[int, int]:
     return sum(abs(d - round(d)) > 1e-9 for d in durations), len(durations)
 
 
+def deadend_table(rows: list[dict[str, str]]) -> str:
+    """The dead-end suite's runs: per scene and controller, completed / end / mean S (full)."""
+    names = ["NoPreview", "SinglePreview", "MultiPreview", "GlobalReference"]
+    by = {(r["scenario"], r["controller"]): r for r in rows}
+    scenes = sorted({r["scenario"] for r in rows})
+    out = ["| scene | label | " + " | ".join(names) + " |", "|---" * (len(names) + 2) + "|"]
+    for sc in scenes:
+        cells = [by[(sc, c)] for c in names]
+        out.append(f"| {sc.removeprefix('planar4-deadend-')} | {cells[0]['feasible']} | "
+                   + " | ".join(f"{'yes' if r['completed'] == 'True' else 'no'}, "
+                                f"{float(r['end_time_s']):.2f} s, {float(r['mean_S_full']):.4f}"
+                                for r in cells) + " |")  # fmt: skip
+    done = [sum(by[(sc, c)]["completed"] == "True" for sc in scenes) for c in names]
+    mean = [sum(float(by[(sc, c)]["mean_S_full"]) for sc in scenes) / len(scenes) for c in names]
+    totals = [f"{d} completed, mean {m:.4f}" for d, m in zip(done, mean, strict=True)]
+    out.append(f"| all {len(scenes)} | | " + " | ".join(totals) + " |")
+    return "\n".join(out)
+
+
 def blocks(report: dict[str, Any], rows: list[dict[str, str]]) -> dict[str, str]:
-    """Each marked README block, by tag."""
+    """Each marked README block, by tag (``DEADEND`` from :data:`DEADEND_SWEEP`)."""
+    deadend = results_with_labels(DEADEND_SWEEP)
     return {"DESIGNED": designed_table(rows), "SUITE": stats_table(report, OURS),
-            "PEERS": stats_table(report, PEERS), "PAIRS": pairs_table(rows)}  # fmt: skip
+            "PEERS": stats_table(report, PEERS), "PAIRS": pairs_table(rows),
+            "DEADEND": deadend_table(deadend)}  # fmt: skip
 
 
 def load(sweep: Path, previous: Path | None) -> tuple[dict[str, Any], list[dict[str, str]]]:

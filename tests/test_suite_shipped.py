@@ -41,3 +41,14 @@ def test_designed_list_points_at_labelled_scenarios():
     names = ["pa10-paper.toml", "planar4.toml", "pa10-trap.toml", "planar4-trap.toml"]
     assert [Path(f).name for f in files] == names
     assert all(Path(f).is_file() and read_label(f) is not None for f in files)
+
+
+def test_the_dead_end_suite_is_every_passing_scene_labelled():
+    """suites/deadend: the 11 scenes the limit search passed (README, "The Fig. 3 traps")."""
+    from multipreview.scenario import load_scenario
+
+    files = expand_scenarios([str(SUITES / "deadend" / "list.txt")])
+    assert len(files) == 11
+    for f in files:  # each loads, with the J3 limit that cuts the basin, and is labelled
+        assert load_scenario(f).robot.upper[2] < 3.0
+        assert read_label(f) in ("feasible", "infeasible")
