@@ -936,8 +936,9 @@ def verify(
     """Step 3: the criterion on the fine grid, plan_global, and no way from A after t_sw.
 
     The fine maps are :func:`robust_branch_maps` (helped by the coarse ones); plan_global
-    is run on them, and also as the GlobalReference controller runs it (its own
-    ``branch_maps``), reported as ``plan_default_*``. With ``free``, the maps are
+    is run on them, and also on ``plan_global``'s own one-start ``branch_maps`` (the
+    GlobalReference controller's before 2026-12-15; it now floods from 20 starts),
+    reported as ``plan_default_*``. With ``free``, the maps are
     ``free``'s masked by ``scen``'s limits (see :func:`analyse`).
     """
     gp0 = plan_global(scen.field(), scen.path, scen.initial_configuration)
@@ -973,8 +974,8 @@ def verify(
     return res
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Generate, screen, verify, optionally run the controllers; print; last line JSON."""
+def _arguments(argv: list[str] | None) -> argparse.Namespace:
+    """The command line."""
     p = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     p.add_argument("--n", type=int, default=400, help="candidate scenes")
     p.add_argument("--seed", type=int, default=0, help="generator seed")
@@ -999,137 +1000,127 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--show", action="store_true", help="print the table of every dead line with a good window"
     )
-    args = p.parse_args(argv)
+    return p.parse_args(argv)
+
+
+def _tally(stats: dict[str, Any], an: Any, i: int, show: bool, label: str) -> None:
+    """Count candidate i's structure into ``stats`` (and print its good windows)."""
+    if an.st.live[0][an.st.c0]:
+        stats["live_start"] += 1
+    if an.split:
+        stats["with_split"] += 1
+        for tr in an.traps:
+            if max(tr.cellsA[tr.k_sw + 1 :], default=0) >= MIN_SPLIT and np.isfinite(tr.t_c):
+                gap = f"{tr.t_c - tr.t_sw:.0f}"
+                stats["gap_hist"][gap] = stats["gap_hist"].get(gap, 0) + 1
+    big = [tr for tr in an.traps if max(tr.cellsA[tr.k_sw + 1 :], default=0) >= MIN_SPLIT]
+    if any(tr.ok_window for tr in big):
+        stats["window_ok"].append(i)
+    if any(tr.ok_window and tr.q0_in_A for tr in big):
+        stats["window_q0_ok"].append(i)
+    if any(tr.ok_better for tr in big):
+        stats["better_ok"].append(i)
+    for tr in big if show else []:
+        if tr.ok_window:
+            print(
+                f"[{i}] {label} t_sw {tr.t_sw} t_c {tr.t_c} q0 in A "
+                f"{tr.q0_in_A} A better until {tr.better_until}"
+            )
+            print("\n".join(trap_table(tr, an.st.times)))
+
+
+def _on_pass(args: argparse.Namespace, cand: Any, rec: dict[str, Any], work: Path) -> None:
+    """A verified candidate: print its table, write it (``--write``), run the controllers."""
+    ver, i = rec["verify"], rec["index"]
+    for row in ver["table"]:
+        print("    " + row)
+    print(f"    plan sides {ver['plan_sides']}")
+    scen_file = work / f"{cand.name}.toml"
+    if args.write:
+        hdr = (
+            f"# Dead-end candidate {i} of benchmarks/deadend_search.py --seed {args.seed}"
+            f" (path {cand.path}); see that script for the criterion.\n"
+        )
+        (ROOT / "scenes" / f"{cand.name}.toml").write_text(scene_text(cand, hdr), "utf-8")
+        scen_file = ROOT / "scenarios" / f"{cand.name}.toml"
+        scen_file.write_text(scenario_text(cand, rec["guess"], cand.name, hdr), "utf-8")
+    if args.controllers_run:
+        rec["controllers"] = run_controllers(
+            scen_file, work / f"{cand.name}-compare", args.controllers
+        )
+        summ = rec["controllers"].get("summary")
+        text = json.dumps(summ if summ else rec["controllers"], default=_plain)
+        print(f"    controllers: {text[:2000]}", flush=True)
+
+
+def _candidate(
+    args: argparse.Namespace, i: int, cand: Any, work: Path, stats: dict[str, Any]
+) -> dict[str, Any] | None:
+    """Screen candidate i, verify it if it passes; its record (None if it did not pass)."""
     wrap = not args.no_wrap
+    stats["scenes"] += 1
+    try:
+        scen, guess = build(cand, work, np.radians(2.0))
+    except ScenarioError:
+        stats["infeasible_start"] += 1
+        return None
+    free = free_twin(cand, guess, work)
+    an = analyse(scen, args.coarse, wrap, robust=bool(cand.limits), free=free)
+    if not an.st.c0:
+        stats["infeasible_start"] += 1
+        return None
+    _tally(stats, an, i, args.show, f"{cand.path} {cand.boxes}")
+    passing = [tr for tr in an.traps if tr.passes]
+    if not passing:
+        return None
+    stats["coarse_pass"] += 1
+    tr = passing[0]
+    print(f"[{i}] {cand.path} boxes {cand.boxes} limits {cand.limits}: coarse pass "
+          f"t_sw {tr.t_sw} t_c {tr.t_c}", flush=True)  # fmt: skip
+    ver = verify(scen, args.fine, wrap, an.maps, free)
+    rec = {"index": i, "name": cand.name, "path": cand.path, "boxes": cand.boxes,
+           "limits_deg": {k: round(float(np.degrees(v)), 1) for k, v in cand.limits.items()},
+           "q0_deg": [round(v, 3) for v in guess], "coarse": trap_summary(tr),
+           "verify": ver}  # fmt: skip
+    print(f"    fine ok {ver['fine_ok']}, plan complete {ver['plan_complete']} "
+          f"(end {ver['plan_end']}; default maps: end {ver['plan_default_end']}), "
+          f"no way from A after t_sw {ver['no_way_from_A']}", flush=True)  # fmt: skip
+    if ver["passes"]:
+        stats["fine_pass"] += 1
+        _on_pass(args, cand, {**rec, "guess": guess}, work)
+    return rec
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Generate, screen, verify, optionally run the controllers; print; last line JSON."""
+    args = _arguments(argv)
     paths = args.paths.split(",")
     rng = np.random.default_rng(args.seed)
     work = args.out / f"{args.family}-seed{args.seed}"
     t_start = time.perf_counter()
-    stats: dict[str, Any] = {
-        "scenes": 0,
-        "infeasible_start": 0,
-        "live_start": 0,
-        "with_split": 0,
-        "coarse_pass": 0,
-        "fine_pass": 0,
-        "gap_hist": {},
-        "window_ok": [],
-        "window_q0_ok": [],
-        "better_ok": [],
-    }
+    stats: dict[str, Any] = {"scenes": 0, "infeasible_start": 0, "live_start": 0,
+                             "with_split": 0, "coarse_pass": 0, "fine_pass": 0, "gap_hist": {},
+                             "window_ok": [], "window_q0_ok": [], "better_ok": []}  # fmt: skip
     found: list[dict[str, Any]] = []
     for i in range(args.n):
-        cand = make_scene(rng, i, paths, args.family)
+        cand = make_scene(rng, i, paths, args.family)  # every draw, so indices keep scenes
         if args.only and i not in args.only:
             continue
         if i % 100 == 0:
-            print(
-                f"  ... {i} scenes, {time.perf_counter() - t_start:.0f} s; window ok "
-                f"{len(stats['window_ok'])}, coarse pass {stats['coarse_pass']}",
-                flush=True,
-            )
-        try:
-            scen, guess = build(cand, work, np.radians(2.0))
-        except ScenarioError:
-            stats["scenes"] += 1
-            stats["infeasible_start"] += 1
-            continue
-        free = free_twin(cand, guess, work)
-        an = analyse(scen, args.coarse, wrap, robust=bool(cand.limits), free=free)
-        stats["scenes"] += 1
-        if not an.st.c0:
-            stats["infeasible_start"] += 1
-            continue
-        if an.st.live[0][an.st.c0]:
-            stats["live_start"] += 1
-        if an.split:
-            stats["with_split"] += 1
-            for tr in an.traps:
-                if max(tr.cellsA[tr.k_sw + 1 :], default=0) >= MIN_SPLIT and np.isfinite(tr.t_c):
-                    gap = f"{tr.t_c - tr.t_sw:.0f}"
-                    stats["gap_hist"][gap] = stats["gap_hist"].get(gap, 0) + 1
-        big = [tr for tr in an.traps if max(tr.cellsA[tr.k_sw + 1 :], default=0) >= MIN_SPLIT]
-        if any(tr.ok_window for tr in big):
-            stats["window_ok"].append(i)
-        if any(tr.ok_window and tr.q0_in_A for tr in big):
-            stats["window_q0_ok"].append(i)
-        if any(tr.ok_better for tr in big):
-            stats["better_ok"].append(i)
-        if args.show:
-            for tr in big:
-                if tr.ok_window:
-                    print(
-                        f"[{i}] {cand.path} {cand.boxes} t_sw {tr.t_sw} t_c {tr.t_c} q0 in A "
-                        f"{tr.q0_in_A} A better until {tr.better_until}"
-                    )
-                    print("\n".join(trap_table(tr, an.st.times)))
-        passing = [tr for tr in an.traps if tr.passes]
-        if not passing:
-            continue
-        stats["coarse_pass"] += 1
-        tr = passing[0]
-        print(
-            f"[{i}] {cand.path} boxes {cand.boxes} limits {cand.limits}: coarse pass "
-            f"t_sw {tr.t_sw} t_c {tr.t_c}",
-            flush=True,
-        )
-        ver = verify(scen, args.fine, wrap, an.maps, free)
-        rec = {
-            "index": i,
-            "name": cand.name,
-            "path": cand.path,
-            "boxes": cand.boxes,
-            "limits_deg": {k: round(float(np.degrees(v)), 1) for k, v in cand.limits.items()},
-            "q0_deg": [round(v, 3) for v in guess],
-            "coarse": trap_summary(tr),
-            "verify": ver,
-        }
-        print(
-            f"    fine ok {ver['fine_ok']}, plan complete {ver['plan_complete']} "
-            f"(end {ver['plan_end']}; default maps: end {ver['plan_default_end']}), "
-            f"no way from A after t_sw {ver['no_way_from_A']}",
-            flush=True,
-        )
-        if ver["passes"]:
-            stats["fine_pass"] += 1
-            for row in ver["table"]:
-                print("    " + row)
-            print(f"    plan sides {ver['plan_sides']}")
-            scen_file = work / f"{cand.name}.toml"
-            if args.write:
-                hdr = (
-                    f"# Dead-end candidate {i} of benchmarks/deadend_search.py --seed {args.seed}"
-                    f" (path {cand.path}); see that script for the criterion.\n"
-                )
-                (ROOT / "scenes" / f"{cand.name}.toml").write_text(scene_text(cand, hdr), "utf-8")
-                scen_file = ROOT / "scenarios" / f"{cand.name}.toml"
-                scen_file.write_text(scenario_text(cand, guess, cand.name, hdr), "utf-8")
-            if args.controllers_run:
-                rec["controllers"] = run_controllers(
-                    scen_file, work / f"{cand.name}-compare", args.controllers
-                )
-                summ = rec["controllers"].get("summary")
-                text = json.dumps(summ if summ else rec["controllers"], default=_plain)
-                print(f"    controllers: {text[:2000]}", flush=True)
-        found.append(rec)
+            print(f"  ... {i} scenes, {time.perf_counter() - t_start:.0f} s; window ok "
+                  f"{len(stats['window_ok'])}, coarse pass {stats['coarse_pass']}",
+                  flush=True)  # fmt: skip
+        rec = _candidate(args, i, cand, work, stats)
+        if rec is not None:
+            found.append(rec)
     stats["seconds"] = round(time.perf_counter() - t_start, 1)
     (args.out / f"{args.family}-seed{args.seed}-found.json").write_text(
         json.dumps(found, indent=1, default=_plain), "utf-8"
     )
-    print(
-        json.dumps(
-            {
-                "family": args.family,
-                "seed": args.seed,
-                "n": args.n,
-                "paths": paths,
-                "wrap": wrap,
-                **stats,
-                "passing": [f["name"] for f in found if f["verify"]["passes"]],
-            },
-            default=_plain,
-        )
-    )
+    summary = {"family": args.family, "seed": args.seed, "n": args.n, "paths": paths,
+               "wrap": not args.no_wrap, **stats,
+               "passing": [f["name"] for f in found if f["verify"]["passes"]]}  # fmt: skip
+    print(json.dumps(summary, default=_plain))
     return 0
 
 

@@ -137,7 +137,7 @@ def test_min_distance_is_the_evaluator_s(checks):
     ev = fast.field.evaluator.evaluate(Q)
     want = np.where(ev.feasible, ev.distances.min(axis=1), -np.inf)
     sc = amsip_scratch(Q.shape[1], fast.points.evaluator.problem.rows.shape[0])
-    lower, upper = fast.points._limits
+    lower, upper = fast.points.limits
     dist = np.empty(Q.shape[1] - 1)
     got = [KT.min_distance(q, fast.points.evaluator.problem, sc, dist, lower, upper) for q in Q]
     assert np.array_equal(got, want) and not ev.feasible.all()
@@ -149,3 +149,30 @@ def test_compiled_points_need_closed_form_distances():
     with pytest.raises(MultipreviewError, match="'fast' evaluator backend"):
         CompiledPoints(ref)
     assert TransitionCheck(ref, scen.path, 1.0).points is None
+
+
+def test_move_times_follow_the_formula():
+    """``t_a + min(t_b - t_a, max(-ln(1 - f) / K_v, f T_v))``, by hand at chosen points."""
+    from multipreview.preview.compiled import move_times
+
+    f = np.array([0.0, 0.5, 0.9, 1.0])
+    # fast gain: the slowest joint's time at its limit rules (T_v = 4 s over a 10 s move),
+    # except at f = 1, which the exponential reaches only at the move's end
+    got = move_times(f, 4.0, 100.0, 1.0, 11.0)
+    assert np.allclose(got, [1.0, 3.0, 4.6, 11.0], rtol=0, atol=1e-15)
+    # slow gain: the exponential rules, and the move's end caps it (f = 1: t_b)
+    got = move_times(f, 0.1, 0.5, 1.0, 4.0)
+    assert np.allclose(got[:3], 1.0 + np.minimum(3.0, -np.log1p(-f[:3]) / 0.5), atol=1e-15)
+    assert got[3] == 4.0 and got[2] == 4.0  # -ln(0.1) / 0.5 = 4.6 s > 3 s
+    assert move_times(f, 0.0, 0.0, 2.0, 3.0)[1] == 3.0  # K_v = 0: at the end
+
+
+def test_the_speed_limit_has_its_tolerance_on_both_paths(checks):
+    """A move 0.5e-12 rad over vmax dt is reachable, one 2e-12 over is not, on both paths."""
+    scen, _, fast, slow = checks
+    q_a, dt = scen.initial_configuration, 0.5
+    for over, reachable in ((0.5e-12, True), (2e-12, False)):
+        q_b = q_a.copy()
+        q_b[0] += fast.vmax[0] * dt + over
+        for tc in (fast, slow):
+            assert tc.check(q_a, 0.0, q_b, dt).reachable is reachable

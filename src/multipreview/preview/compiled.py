@@ -97,7 +97,11 @@ class MovePoints(NamedTuple):
 
 
 class CompiledPoints:
-    """The transition check's points in one kernel call (``TransitionCheck._solve``)."""
+    """The transition check's points in one kernel call (``TransitionCheck._solve``).
+
+    Attributes:
+        limits: ``(lower, upper)`` the joint limits, ``(n,)`` each [rad].
+    """
 
     def __init__(self, field: ChartField) -> None:
         """Args: field: the chart field (fast evaluator, every pair in closed form).
@@ -108,7 +112,7 @@ class CompiledPoints:
         ev = closed_form_evaluator(field, "the compiled transition check", "the Python check")
         self.field, self.evaluator = field, ev
         robot = field.robot
-        self._limits = (np.ascontiguousarray(robot.lower), np.ascontiguousarray(robot.upper))
+        self.limits = (np.ascontiguousarray(robot.lower), np.ascontiguousarray(robot.upper))
 
     def solve(
         self,
@@ -134,7 +138,7 @@ class CompiledPoints:
             Q, Z, np.ascontiguousarray(f, dtype=float),
             np.ascontiguousarray(ends[0], dtype=float), np.ascontiguousarray(ends[1], dtype=float),
             self.field.fast.problem, np.ascontiguousarray(P, dtype=float),
-            np.ascontiguousarray(R, dtype=float), self.evaluator.problem, *self._limits, d,
+            np.ascontiguousarray(R, dtype=float), self.evaluator.problem, *self.limits, d,
         )  # fmt: skip
         self.field.evaluations += Q.shape[0] + retries
         return MovePoints(Q, d, int(retries))
@@ -166,7 +170,7 @@ class CompiledMoves:
         """
         self.field = points.field
         self.problem = KT.MoveProblem(
-            points.field.fast.problem, points.evaluator.problem, path, *points._limits,
+            points.field.fast.problem, points.evaluator.problem, path, *points.limits,
             np.ascontiguousarray(points.field.robot.velocity_limit, dtype=float),
             np.ascontiguousarray(radii, dtype=float), float(K_v), *map(float, steps),
         )  # fmt: skip

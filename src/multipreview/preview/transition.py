@@ -150,11 +150,9 @@ class TransitionCheck:
         self.rows = 0
         table = path.table() if moves == "auto" and points is not None else None
         steps = (*np.radians([self.config.max_step_deg, self.config.min_step_deg]), MIN_FRACTION)
-        self.moves = (
-            None
-            if table is None or points is None
-            else CompiledMoves(points, table, self.radii, self.K_v, steps)
-        )
+        self.moves: CompiledMoves | None = None
+        if table is not None and points is not None:
+            self.moves = CompiledMoves(points, table, self.radii, self.K_v, steps)
 
     def reachable(self, q_a: NDArray[np.float64], q_b: NDArray[np.float64], dt: float) -> bool:
         """Every joint within its speed limit over ``dt`` [s] (all joints: IK branches)."""
@@ -243,7 +241,10 @@ class TransitionCheck:
             if not np.all(np.isfinite(d)) or np.any(d <= 0):
                 return MoveCheck(False, True, self.rows - rows0, float(np.min(d)))
             dQ = np.abs(np.diff(Q, axis=0))
-            bad = np.flatnonzero(d[:-1] + d[1:] <= dQ @ self.radii)
+            bound = np.zeros(dQ.shape[0])
+            for j, r in enumerate(self.radii):  # joint by joint, the kernel's order
+                bound += dQ[:, j] * r
+            bad = np.flatnonzero(d[:-1] + d[1:] <= bound)
             if bad.size == 0:
                 return MoveCheck(True, True, self.rows - rows0, float(np.min(d)))
             stuck = np.any(f[bad + 1] - f[bad] < MIN_FRACTION)  # a jump between IK branches
