@@ -117,6 +117,22 @@ def test_report_reads_labels_stored_after_the_sweep(tmp_path):
     assert doc["label_reasons"] == {"a": {"label": "feasible", "reason": "plan"}}
 
 
+def test_a_recorded_scenario_not_found_is_an_error_not_a_stale_label(tmp_path, monkeypatch):
+    """sweep.json's paths are relative to the sweep's folder: from elsewhere, say so."""
+    from multipreview.errors import MultipreviewError
+    from multipreview.suite.report import build_report
+
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "scenes" / "a.toml").write_text("")
+    write_results(tmp_path / "results.csv", [r for r in ROWS if r["scenario"] == "a"])
+    (tmp_path / "sweep.json").write_text(json.dumps({"scenarios": ["scenes/a.toml"]}))
+    monkeypatch.chdir(tmp_path)
+    assert build_report(tmp_path)["runs"] >= 1  # from the sweep's folder: found
+    monkeypatch.chdir(tmp_path / "scenes")
+    with pytest.raises(MultipreviewError, match=r"not found .*'scenes/a.toml'.*folder the sweep"):
+        build_report(tmp_path)
+
+
 @pytest.mark.parametrize(
     ("extra", "message"),
     [

@@ -224,7 +224,10 @@ def plan_global(
         stage: stage interval [s].
         step: grid step [rad].
         maps: precomputed stage maps (from :func:`branch_maps`), else computed here.
-        starts: :func:`branch_maps`' floods per stage map (when it computes them).
+        starts: :func:`branch_maps`' floods per stage map (when it computes them; 1
+            here, the function's own default, kept so that earlier maps and tables
+            repeat; the :class:`GlobalReference` controller and the suite's labels use
+            ``GlobalConfig.branch_starts``, 20).
 
     Raises:
         PlanInfeasible: the arm's own cell at t = 0 is not safe.

@@ -171,10 +171,22 @@ def results_with_labels(out: Path) -> list[dict[str, str]]:
 
     A scene labelled (or relabelled) after its runs gets the label now stored beside
     its file (one of the sweep's recorded inputs); a scene with none keeps the row's.
+
+    Raises:
+        SuiteError: a recorded scenario file is not found (``sweep.json`` spells
+            files relative to the folder the sweep ran in), so its label could not
+            be read.
     """
     rows = read_results(out / "results.csv")
-    files = sweep_inputs(out).get("scenarios", [])
-    current = {Path(f).stem: read_label(f) for f in files if Path(f).is_file()}
+    files = [f for f in sweep_inputs(out).get("scenarios", []) if Path(f).suffix == ".toml"]
+    missing = [f for f in files if not Path(f).is_file()]
+    if missing:
+        raise SuiteError(
+            f"{out / 'sweep.json'}: {len(missing)} scenario file(s) not found from "
+            f"{Path.cwd()}, e.g. {missing[0]!r}: run the report from the folder the sweep "
+            "ran in (its paths are relative to it)"
+        )
+    current = {Path(f).stem: read_label(f) for f in files}
     for r in rows:
         r["feasible"] = current.get(r["scenario"]) or r["feasible"]
     return rows
