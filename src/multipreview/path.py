@@ -7,6 +7,7 @@ so a user can pass a Python function (:class:`FunctionPath`) instead of a file.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -178,10 +179,13 @@ class Segment:
         if self.kind == "line":
             return np.asarray(self.start + u[:, None] * (self.end - self.start))
         r0 = self.start - self.center
-        a = self.angle * u[:, None]
+        a = self.angle * np.asarray(u, dtype=float)
         k = self.axis
+        # scalar libm cos / sin, as the kernels' (numpy's may be SIMD, CPU-dependent)
+        cos = np.array([math.cos(x) for x in a])[:, None]
+        sin = np.array([math.sin(x) for x in a])[:, None]
         # Rodrigues' rotation of r0 about k by a (r0 is perpendicular to k)
-        return np.asarray(self.center + np.cos(a) * r0 + np.sin(a) * np.cross(k, r0))
+        return np.asarray(self.center + cos * r0 + sin * np.cross(k, r0))
 
     def tangent(self, u: float) -> NDArray[np.float64]:
         """d(point)/du at fraction u ``(3,)`` [m]."""

@@ -4,7 +4,8 @@
 is constant: a :class:`~multipreview.path.LinePath` (one line at its velocity), or a
 :class:`~multipreview.path.SegmentPath` of lines and arcs with no turning segment.
 :func:`path_point` computes what the path's ``position`` computes, operation for
-operation, so the two agree bit for bit (a test holds them so).
+operation, so the two agree bit for bit (a test holds them so; an arc's ``cos`` and
+``sin`` are libm's on both sides, not numpy's SIMD ones, which depend on the CPU).
 """
 
 from __future__ import annotations
