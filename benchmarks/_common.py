@@ -82,3 +82,10 @@ def emit(result: dict[str, Any]) -> None:
     """The last line of every benchmark: one JSON object."""
     sys.stdout.flush()
     print(json.dumps(result))
+
+
+def finish(result: dict[str, Any], baseline: Path | None) -> None:
+    """A benchmark's end: the A/B ratios against ``baseline`` (if given), then the JSON line."""
+    if baseline:
+        compare_with_baseline(result, baseline)
+    emit(result)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from _common import arguments, compare_with_baseline, emit, print_table
+from _common import arguments, finish, print_table
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
@@ -59,9 +59,7 @@ def main() -> None:
         "rows_per_step": rows,
         "mean_S": mean_S,
     }
-    if args.baseline:
-        compare_with_baseline(result, args.baseline)
-    emit(result)
+    finish(result, args.baseline)
 
 
 if __name__ == "__main__":

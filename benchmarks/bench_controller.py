@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from _common import arguments, compare_with_baseline, emit, print_table
+from _common import arguments, finish, print_table
 from multipreview.kinematics import Configuration
 from multipreview.peers import missing_peers, peer_controllers
 from multipreview.preview import CONTROLLERS, ControlState, SplitPreview
@@ -166,9 +166,7 @@ def main() -> None:
             "step_median_s": {n: r["median"] for n, r in panda.items()},
             "to_pa10": {n: panda[n]["median"] / pa10[n]["median"] for n in names},
         }
-    if args.baseline:
-        compare_with_baseline(result, args.baseline)
-    emit(result)
+    finish(result, args.baseline)
 
 
 if __name__ == "__main__":

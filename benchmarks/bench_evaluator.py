@@ -31,7 +31,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from _common import arguments, compare_with_baseline, emit, print_table, time_call
+from _common import arguments, finish, print_table, time_call
 from multipreview.evaluator import link_shapes, make_evaluator
 from multipreview.paper import PA10_PAPER
 from multipreview.scene import load_scene
@@ -210,9 +210,7 @@ def main() -> None:
         "cold_first_call_s": cold[1],
         "warm_first_call_s": warm[1],
     }
-    if args.baseline:
-        compare_with_baseline(result, args.baseline)
-    emit(result)
+    finish(result, args.baseline)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from _common import arguments, compare_with_baseline, emit, print_table, time_call
+from _common import arguments, finish, print_table, time_call
 from multipreview.distribution import amsip_map
 from multipreview.evaluator import make_evaluator
 from multipreview.field import ChartField
@@ -266,9 +266,7 @@ def main() -> None:
         "grid_step_deg": float(np.degrees(step)),
         "grid_maxima_matched": [matched_total, maxima_total],
     }
-    if args.baseline:
-        compare_with_baseline(result, args.baseline)
-    emit(result)
+    finish(result, args.baseline)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import arguments, compare_with_baseline, emit, print_table, time_call
+from _common import arguments, finish, print_table, time_call
 from multipreview.evaluator import make_evaluator
 from multipreview.robot import erd_robot_names
 from multipreview.scenario import Scenario, load_scenario
@@ -79,9 +79,7 @@ def main() -> None:
         ["model", "evaluator us/row", *(f"{c} ms" for c in controllers)],
         rows,
     )
-    if args.baseline:
-        compare_with_baseline(result, args.baseline)
-    emit(result)
+    finish(result, args.baseline)
 
 
 if __name__ == "__main__":

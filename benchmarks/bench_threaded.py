@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from _common import arguments, compare_with_baseline, emit, print_table
+from _common import arguments, finish, print_table
 from multipreview.preview import SplitPreview
 from multipreview.preview.threaded import ThreadedSplit
 from multipreview.scenario import Scenario, load_scenario
@@ -107,9 +107,7 @@ def main() -> None:
         ],
         rows,
     )
-    if args.baseline:
-        compare_with_baseline(result, args.baseline)
-    emit(result)
+    finish(result, args.baseline)
 
 
 if __name__ == "__main__":

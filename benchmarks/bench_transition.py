@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from _common import arguments, compare_with_baseline, emit, print_table, time_call
+from _common import arguments, finish, print_table, time_call
 from multipreview.preview.transition import TransitionCheck
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
@@ -97,9 +97,7 @@ def main() -> None:
         "check_median_s": {n: {k: r[k]["median"] for k in BUILDS} for n, r in short.items()},
         "moves": {n: r["moves"] for n, r in short.items()},
     }
-    if args.baseline:
-        compare_with_baseline(result, args.baseline)
-    emit(result)
+    finish(result, args.baseline)
 
 
 if __name__ == "__main__":

@@ -271,6 +271,11 @@ def test_more_flood_starts_keep_the_arm_s_branch_through_a_narrow_passage():
     assert not one.complete and one.times[-1] == 15.0
     assert many.complete and many.times[-1] == 18.0 and np.all(many.S > 0)
     assert np.array_equal(many.Z[0], one.Z[0])  # the same start cell
+    # the controller plans with its config's starts (default 20): many's plan
+    ctrl = scen.controller("GlobalReference")
+    assert isinstance(ctrl, GlobalReference) and ctrl.config.branch_starts == 20
+    ctrl.prepare(ControlState(0.0, Configuration(scen.robot, q0)))
+    assert ctrl.plan is not None and np.array_equal(ctrl.plan.Z, many.Z)
     with pytest.raises(MultipreviewError, match="branch_starts"):
         GlobalConfig(branch_starts=0)
 

@@ -148,11 +148,10 @@ class TransitionCheck:
         self.radii = lipschitz_radii(field.robot)
         self.vmax = field.robot.velocity_limit
         self.rows = 0
-        table = path.table() if moves == "auto" and points is not None else None
-        steps = (*np.radians([self.config.max_step_deg, self.config.min_step_deg]), MIN_FRACTION)
         self.moves: CompiledMoves | None = None
-        if table is not None and points is not None:
-            self.moves = CompiledMoves(points, table, self.radii, self.K_v, steps)
+        if moves == "auto" and points is not None and (table := path.table()) is not None:
+            steps = np.radians([self.config.max_step_deg, self.config.min_step_deg])
+            self.moves = CompiledMoves(points, table, self.radii, self.K_v, (*steps, MIN_FRACTION))
 
     def reachable(self, q_a: NDArray[np.float64], q_b: NDArray[np.float64], dt: float) -> bool:
         """Every joint within its speed limit over ``dt`` [s] (all joints: IK branches)."""
