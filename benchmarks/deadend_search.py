@@ -518,6 +518,53 @@ def _draw_box(
         )
 
 
+def _rounded(c: NDArray[np.float64], size: NDArray[np.float64]) -> tuple[float, ...]:
+    """A box ``(x, y, sx, sy)`` [m], to the millimetre."""
+    return tuple(round(float(v), 3) for v in (c[0], c[1], size[0], size[1]))
+
+
+def _corridor_boxes(
+    rng: np.random.Generator, hand: NDArray[np.float64], line: tuple[Any, Any, float]
+) -> list[Any]:
+    """``corridor``: a shelf, a post just outside L(t) at a random t, maybe a floor box."""
+    start, vel, dur = line
+    boxes = [_draw_box(rng, hand, SHELF_X, (0.12, 0.65), SHELF_SIZE, CLEAR_PATH)]
+    while True:  # redraw until clear of the base, the target and the path
+        t = rng.uniform(*CORR_T)
+        h = np.array(start[:2]) + min(t, dur) * np.array(vel[:2])
+        a, r = lower_crossing(h), rng.uniform(*CORR_R)
+        c = np.array([r * np.cos(a), r * np.sin(a)])
+        sz = np.array([rng.uniform(*POST_SIZE), rng.uniform(*POST_SIZE)])
+        hs = sz / 2
+        if (
+            _box_distance(c, hs, np.zeros(2)) >= CLEAR_BASE
+            and c[0] + hs[0] < 0.9
+            and min(_box_distance(c, hs, p) for p in hand) >= CLEAR_POST
+        ):
+            break
+    boxes.append(_rounded(c, sz))
+    if rng.uniform() < 0.5:
+        boxes.append(_draw_box(rng, hand, FLOOR_X, FLOOR_Y, FLOOR_SIZE, CLEAR_PATH))
+    return boxes
+
+
+def _bar_boxes(rng: np.random.Generator, hand: NDArray[np.float64]) -> list[Any]:
+    """``bar``: a thin bar above the shoulder, maybe one more box."""
+    while True:
+        x0, x1 = rng.uniform(*BAR_X0), rng.uniform(*BAR_X1)
+        y, th = rng.uniform(*BAR_Y), rng.uniform(*BAR_T)
+        c, hs = np.array([(x0 + x1) / 2, y]), np.array([(x1 - x0) / 2, th / 2])
+        if (
+            _box_distance(c, hs, np.zeros(2)) >= CLEAR_BASE
+            and min(_box_distance(c, hs, p) for p in hand) >= CLEAR_PATH
+        ):
+            break
+    boxes: list[Any] = [_rounded(c, np.array([2 * hs[0], th]))]
+    if rng.uniform() < 0.5:
+        boxes.append(_draw_box(rng, hand, CENTRE_X, CENTRE_Y, SIZE, CLEAR_PATH))
+    return boxes
+
+
 def make_scene(
     rng: np.random.Generator, index: int, paths: list[str], family: str = "free"
 ) -> Candidate:
@@ -549,49 +596,9 @@ def make_scene(
         npost = int(rng.choice([1, 2], p=[0.6, 0.4]))
         boxes += [_draw_box(rng, hand, POST_X, POST_Y, POST_SIZE, CLEAR_POST) for _ in range(npost)]
     elif family == "corridor":
-        boxes = [_draw_box(rng, hand, SHELF_X, (0.12, 0.65), SHELF_SIZE, CLEAR_PATH)]
-        while True:  # redraw until clear of the base, the target and the path
-            t = rng.uniform(*CORR_T)
-            h = np.array(start[:2]) + min(t, dur) * np.array(vel[:2])
-            a, r = lower_crossing(h), rng.uniform(*CORR_R)
-            c = np.array([r * np.cos(a), r * np.sin(a)])
-            sz = np.array([rng.uniform(*POST_SIZE), rng.uniform(*POST_SIZE)])
-            hs = sz / 2
-            if (
-                _box_distance(c, hs, np.zeros(2)) >= CLEAR_BASE
-                and c[0] + hs[0] < 0.9
-                and min(_box_distance(c, hs, p) for p in hand) >= CLEAR_POST
-            ):
-                break
-        box = (
-            round(float(c[0]), 3),
-            round(float(c[1]), 3),
-            round(float(sz[0]), 3),
-            round(float(sz[1]), 3),
-        )
-        boxes.append(box)
-        if rng.uniform() < 0.5:
-            boxes.append(_draw_box(rng, hand, FLOOR_X, FLOOR_Y, FLOOR_SIZE, CLEAR_PATH))
+        boxes = _corridor_boxes(rng, hand, PATHS[path])
     elif family == "bar":
-        while True:
-            x0, x1 = rng.uniform(*BAR_X0), rng.uniform(*BAR_X1)
-            y, th = rng.uniform(*BAR_Y), rng.uniform(*BAR_T)
-            c, hs = np.array([(x0 + x1) / 2, y]), np.array([(x1 - x0) / 2, th / 2])
-            if (
-                _box_distance(c, hs, np.zeros(2)) >= CLEAR_BASE
-                and min(_box_distance(c, hs, p) for p in hand) >= CLEAR_PATH
-            ):
-                break
-        boxes = [
-            (
-                round(float(c[0]), 3),
-                round(float(c[1]), 3),
-                round(float(2 * hs[0]), 3),
-                round(float(th), 3),
-            )
-        ]
-        if rng.uniform() < 0.5:
-            boxes.append(_draw_box(rng, hand, CENTRE_X, CENTRE_Y, SIZE, CLEAR_PATH))
+        boxes = _bar_boxes(rng, hand)
     elif family == "shelflimit":
         boxes = [_draw_box(rng, hand, SHELF_X, SHELF_Y, SHELF_SIZE, CLEAR_PATH, signed_y=True)]
         if rng.uniform() < POST_P:
