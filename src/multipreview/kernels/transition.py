@@ -28,7 +28,7 @@ from multipreview.kernels import CONVERGED, NO_NRT
 from multipreview.kernels.amsip import AmsipProblem
 from multipreview.kernels.chart import ChartProblem, chart_newton
 from multipreview.kernels.distance import link_distances
-from multipreview.kernels.field import row_scratch
+from multipreview.kernels.field import RowScratch, row_scratch
 from multipreview.kernels.kinematics import chain_frames
 from multipreview.kernels.path import PathTable, path_point
 
@@ -80,6 +80,26 @@ def min_distance(q, ap, sc, dist, lower, upper):
     return d
 
 
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _solve_point(q, z, f, q_a, q_b, cp, p_d, R_d, ap, lower, upper, sc):
+    """One point in place on its warm start ``q``: ``(min link distance [m], retried)``.
+
+    ``z`` its redundant values, ``f`` its fraction of the move (the retry starts from
+    ``q_a`` where f <= 0.5, else ``q_b``), ``p_d, R_d`` the hand target, ``sc`` a
+    :class:`~multipreview.kernels.field.RowScratch`.
+    """
+    st, _, _ = chart_newton(q, z, cp, p_d, R_d, cp.max_iter, sc.chart)
+    retried = st != CONVERGED
+    if retried:
+        end = q_a if f <= 0.5 else q_b
+        for j in range(q.shape[0]):
+            q[j] = end[j]
+        st, _, _ = chart_newton(q, z, cp, p_d, R_d, cp.max_iter, sc.chart)
+    if st != CONVERGED:
+        return -np.inf, retried
+    return min_distance(q, ap, sc.amsip, sc.dists, lower, upper), retried
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def move_points(Q, Z, f, q_a, q_b, cp, P, R, ap, lower, upper, d_out):
     """Solve the points of a move in place on their warm starts ``Q (N, n)``.
@@ -93,14 +113,19 @@ def move_points(Q, Z, f, q_a, q_b, cp, P, R, ap, lower, upper, d_out):
     sc = row_scratch(Q.shape[1], cp.rows.shape[0], ap.rows.shape[0])
     retries = 0
     for k in range(Q.shape[0]):
-        st, _, _ = chart_newton(Q[k], Z[k], cp, P[k], R[k], cp.max_iter, sc.chart)
-        if st != CONVERGED:
-            Q[k, :] = q_a if f[k] <= 0.5 else q_b
-            st, _, _ = chart_newton(Q[k], Z[k], cp, P[k], R[k], cp.max_iter, sc.chart)
-            retries += 1
-        ok = st == CONVERGED
-        d_out[k] = min_distance(Q[k], ap, sc.amsip, sc.dists, lower, upper) if ok else -np.inf
+        d_out[k], retried = _solve_point(
+            Q[k], Z[k], f[k], q_a, q_b, cp, P[k], R[k], ap, lower, upper, sc
+        )
+        retries += retried
     return retries
+
+
+class MoveScratch(NamedTuple):
+    """Work arrays of one :func:`check_move`: a row's scratch, a point's z and hand position."""
+
+    row: RowScratch
+    z: NDArray[np.float64]
+    p: NDArray[np.float64]
 
 
 #: :func:`_certify`'s verdicts on the points so far.
@@ -108,34 +133,44 @@ _UNSAFE, _SAFE, _SPLIT = 0, 1, 2
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
-def move_times(f, T_v, K_v, t_a, t_b, out):
-    """Write when the arm is at fractions ``f (N,)`` of the move into ``out (N,)`` [s].
+def move_time(f, T_v, K_v, t_a, t_b):
+    """When the arm is at fraction ``f`` of the move [s].
 
     ``t_a + min(t_b - t_a, max(-ln(1 - f) / K_v, f T_v))``: exponential convergence
     at the gain ``K_v`` [1/s], or the slowest joint's time ``T_v`` [s] at its limit.
     """
+    expo = -np.log1p(-min(f, 1.0)) / max(K_v, 1e-9)
+    return t_a + min(t_b - t_a, max(expo, f * T_v))
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def move_times(f, T_v, K_v, t_a, t_b, out):
+    """Write :func:`move_time` of each fraction ``f (N,)`` into ``out (N,)`` [s]."""
     for k in range(f.shape[0]):
-        expo = -np.log1p(-min(f[k], 1.0)) / max(K_v, 1e-9)
-        out[k] = t_a + min(t_b - t_a, max(expo, f[k] * T_v))
+        out[k] = move_time(f[k], T_v, K_v, t_a, t_b)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _round(f, q_a, q_b, t_a, t_b, T_v, mp, Q, d):
-    """Solve the points ``f (N,)`` of the move into ``Q (N, n)``, ``d (N,)``; the retries."""
-    N, n = Q.shape
-    tt = np.empty(N)
-    move_times(f, T_v, mp.K_v, t_a, t_b, tt)
-    dq = q_b - q_a
-    Z = np.empty((N, mp.chart.red.shape[0]))
-    P, R = np.empty((N, 3)), np.empty((N, 3, 3))
-    for k in range(N):
-        for j in range(n):
-            Q[k, j] = q_a[j] + f[k] * dq[j]
-        for i in range(Z.shape[1]):
-            Z[k, i] = Q[k, mp.chart.red[i]]
-        path_point(mp.path, tt[k], P[k])
-        R[k] = mp.path.rotation
-    return move_points(Q, Z, f, q_a, q_b, mp.chart, P, R, mp.amsip, mp.lower, mp.upper, d)
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _round(f, q_a, q_b, t_a, t_b, T_v, mp, Q, d, ws):
+    """Solve the points ``f (N,)`` of the move into ``Q (N, n)``, ``d (N,)``; the retries.
+
+    ``ws`` the check's :class:`MoveScratch` (built once per move).
+    """
+    retries = 0
+    red = mp.chart.red
+    for k in range(f.shape[0]):
+        q = Q[k]
+        for j in range(q.shape[0]):
+            q[j] = q_a[j] + f[k] * (q_b[j] - q_a[j])
+        for i in range(red.shape[0]):
+            ws.z[i] = q[red[i]]
+        path_point(mp.path, move_time(f[k], T_v, mp.K_v, t_a, t_b), ws.p)
+        d[k], retried = _solve_point(
+            q, ws.z, f[k], q_a, q_b, mp.chart, ws.p, mp.path.rotation, mp.amsip,
+            mp.lower, mp.upper, ws.row,
+        )  # fmt: skip
+        retries += retried
+    return retries
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
@@ -196,8 +231,11 @@ def check_move(q_a, t_a, q_b, t_b, mp):
     for i in range(m):
         f[i] = i * (1.0 / m)  # np.linspace(0, 1, m + 1)
     f[m] = 1.0
-    Q, d = np.empty((m + 1, q_a.shape[0])), np.empty(m + 1)
-    rows = m + 1 + _round(f, q_a, q_b, t_a, t_b, T_v, mp, Q, d)
+    n, cp = q_a.shape[0], mp.chart
+    ws = MoveScratch(row_scratch(n, cp.rows.shape[0], mp.amsip.rows.shape[0]),
+                     np.empty(cp.red.shape[0]), np.empty(3))  # fmt: skip
+    Q, d = np.empty((m + 1, n)), np.empty(m + 1)
+    rows = m + 1 + _round(f, q_a, q_b, t_a, t_b, T_v, mp, Q, d, ws)
     while True:
         bad = np.zeros(f.shape[0] - 1, dtype=np.bool_)
         verdict = _certify(f, Q, d, mp, bad)
@@ -206,5 +244,5 @@ def check_move(q_a, t_a, q_b, t_b, mp):
         at = np.flatnonzero(bad)
         fm = 0.5 * (f[at] + f[at + 1])
         Qm, dm = np.empty((at.shape[0], Q.shape[1])), np.empty(at.shape[0])
-        rows += at.shape[0] + _round(fm, q_a, q_b, t_a, t_b, T_v, mp, Qm, dm)
+        rows += at.shape[0] + _round(fm, q_a, q_b, t_a, t_b, T_v, mp, Qm, dm, ws)
         f, Q, d = _merge(f, Q, d, bad, fm, Qm, dm)
