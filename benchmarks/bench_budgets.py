@@ -22,6 +22,8 @@ VARIANTS = (
     "MultiPreview@ga.hill_cache=10",
     "MultiPreview@ga.hill_cache=10@preview.rotate=true",
     "MultiPreview@ga.child_iterations=5",
+    "MultiPreview@preview.rows=450",
+    "MultiPreview@preview.rows=600",
 )
 
 

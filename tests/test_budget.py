@@ -118,3 +118,78 @@ def test_local_adds_the_local_methods_step_to_the_previews_reference():
     step = gradient_reference(ctrl.field, ctrl.path, state, ctrl.local) - state.conf.q
     assert np.abs(step).max() > 1e-3  # the arm starts inside d_s: a real step
     assert np.allclose(outs[1] - outs[0], step, atol=1e-12)
+
+
+def test_budget_turns_steps_the_gas_in_turn_while_the_estimate_fits():
+    from multipreview.preview.budget import budget_turns
+
+    rows = [100, 60, 80]
+    assert budget_turns(0, rows, 50, float("inf")) == ((0, 1, 2), 0)  # no budget: all
+    assert budget_turns(0, rows, 50, 0) == ((0,), 1)  # rotate: the first in turn only
+    assert budget_turns(2, rows, 50, 0) == ((2,), 0)  # the turn wraps
+    assert budget_turns(0, rows, 50, 210) == ((0, 1), 2)  # 50 + 100 + 60 fits, + 80 not
+    assert budget_turns(0, rows, 50, 209) == ((0,), 1)
+    assert budget_turns(1, rows, 50, 290) == ((1, 2, 0), 1)  # 50 + 60 + 80 + 100 = 290
+    assert budget_turns(1, rows, 500, 10) == ((1,), 2)  # over budget: still one a period
+
+
+def _run(name: str, duration: float = 0.3):
+    from multipreview.simulation import SimulationConfig, simulate
+
+    scen = load_scenario("planar4")
+    ctrl = scen.controller(name)
+    return simulate(scen, ctrl, SimulationConfig(duration=duration)), ctrl
+
+
+def test_a_row_budget_spans_rotate_to_the_unbudgeted_controller():
+    runs = {n: _run(n)[0] for n in ("MultiPreview", "MultiPreview@preview.rotate=true")}
+    for name, same in (
+        ("MultiPreview@preview.rows=1000000000", "MultiPreview"),  # fits every GA
+        ("MultiPreview@preview.rows=1", "MultiPreview@preview.rotate=true"),  # one a period
+    ):
+        run = _run(name)[0]
+        assert np.array_equal(run.q, runs[same].q), name
+        assert np.array_equal(run.q_ref, runs[same].q_ref), name
+
+
+def test_a_row_budget_steps_as_many_gas_as_its_estimate_fits():
+    scen = load_scenario("planar4")
+    ctrl = scen.controller("MultiPreview@preview.rows=450")
+    assert isinstance(ctrl, MultiPreview)
+    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
+    ctrl.prepare(state)
+    ctrl.reference(state)  # period 0: every GA steps
+    counts = []
+    for n in range(1, 30):
+        expect = ctrl._turn, list(ctrl._ga_rows), ctrl._other_rows
+        before = [ga.generations for ga in ctrl.gas]
+        rows0 = ctrl.field.evaluations
+        ctrl.reference(ControlState(0.01 * n, state.conf))
+        stepped = [i for i, ga in enumerate(ctrl.gas) if ga.generations != before[i]]
+        turn, ga_rows, other = expect
+        fits, spent = [turn], other + ga_rows[turn]  # brute force over the turn order
+        for i in [(turn + k) % 3 for k in (1, 2)]:
+            if spent + ga_rows[i] > 450:
+                break
+            fits.append(i)
+            spent += ga_rows[i]
+        assert sorted(stepped) == sorted(fits), n
+        assert ctrl.field.evaluations - rows0 == ctrl._other_rows + sum(
+            ctrl._ga_rows[i] for i in stepped
+        )
+        counts.append(len(stepped))
+    assert 1 in counts and max(counts) > 1  # the budget decides, period by period
+
+
+def test_a_row_budget_is_validated():
+    import pytest
+
+    from multipreview.errors import MultipreviewError
+    from multipreview.preview import PreviewConfig
+
+    with pytest.raises(MultipreviewError, match=r"PreviewConfig\.rows: must be >= 0"):
+        PreviewConfig(rows=-1)
+    with pytest.raises(MultipreviewError, match="one budget or the other"):
+        PreviewConfig(rows=300, rotate=True)
+    with pytest.raises(MultipreviewError, match=r"PreviewConfig\.rows"):
+        PreviewConfig(rows=2.5)  # type: ignore[arg-type]

@@ -38,6 +38,7 @@ from multipreview.preview.base import (
     ControlState,
     Gains,
 )
+from multipreview.preview.budget import budget_turns
 from multipreview.preview.no_preview import NoPreviewConfig, gradient_reference, with_local_step
 from multipreview.preview.sequence import SequenceChoice, select_sequence
 from multipreview.preview.transition import TransitionCheck, TransitionConfig
@@ -90,6 +91,12 @@ class PreviewConfig:
             at most ``p - 1`` periods old; the transition checks re-solve every
             checked point at its own time). Cuts the GAs' work per period by p; each GA
             re-evaluates every ``reevaluate_every`` of its own steps.
+        rows: a work budget (0: off): the chart + S rows a period may spend. The
+            GAs step in turn while the period's estimated rows (each GA's at its
+            last step, the rest at the last period's) stay within it, at least one
+            a period (:mod:`.budget`); the others keep their last peaks, as with
+            ``rotate``. The climbs, the held joints and the transition checks are
+            never cut, so a period spends more when they alone exceed the budget.
     """
 
     previews: int = 3
@@ -107,6 +114,7 @@ class PreviewConfig:
     horizon: str = "fixed"
     local: float = 1.0
     rotate: bool = False
+    rows: int = 0
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -124,6 +132,9 @@ class PreviewConfig:
             self.shape_tolerance >= 0, self, "shape_tolerance", ">= 0 [m]", self.shape_tolerance
         )
         require(self.waypoints >= 0, self, "waypoints", ">= 0", self.waypoints)
+        require(self.rows >= 0, self, "rows", ">= 0 (0: no budget)", self.rows)
+        both = self.rotate and self.rows > 0
+        require(not both, self, "rows", "0 with rotate = true (one budget or the other)", self.rows)
         self.transition_config()  # validates the check's resolution
         if self.weights is not None:
             w = np.asarray(self.weights, dtype=float)
@@ -223,7 +234,6 @@ class MultiPreview(Controller):
             for i in range(self.previews)
         ]
         self.reach = self.robot.velocity_limit * self.interval
-        self._steps = 0
         #: the GAs' Newton cap, for the transition checks and the waypoints
         self._field = field.with_iterations(cfg.ik_iterations)
         self.transitions = TransitionCheck(
@@ -233,6 +243,7 @@ class MultiPreview(Controller):
         self._via: dict[int, NDArray[np.float64]] = {}
         self._peaks: list[list[Peak] | None] = [None] * self.previews
         self._ga_steps = [0] * self.previews
+        self._reset_budget()
 
     @classmethod
     def from_settings(
@@ -253,12 +264,32 @@ class MultiPreview(Controller):
 
     def prepare(self, state: ControlState) -> None:
         """Converge each GA at its first future time, from a new population."""
-        self._steps = 0
         self._local = [None] * self.previews
         self._peaks = [None] * self.previews
         self._ga_steps = [0] * self.previews
+        self._reset_budget()
         for ga, tf in zip(self.gas, self.future_times(state.t), strict=True):
             ga.solve(self.path.target(float(tf)), fresh=True)
+
+    def _reset_budget(self) -> None:
+        """The work budget's state: the GA first in turn and the last measured rows."""
+        self._turn = 0
+        self._ga_rows = [0] * self.previews  # each GA's rows at its last step
+        self._other_rows = 0  # the last period's rows outside the GAs' steps
+        self._period_ga_rows = 0
+
+    def _due(self) -> frozenset[int]:
+        """The GAs that step this period (all, or in turn under ``rotate`` / ``rows``)."""
+        every = frozenset(range(self.previews))
+        if not (self.config.rotate or self.config.rows):
+            return every
+        if any(peaks is None for peaks in self._peaks):  # the first period: all step
+            self._turn = (self._turn + 1) % self.previews
+            return every
+        budget = 0 if self.config.rotate else self.config.rows
+        turns = budget_turns(self._turn, self._ga_rows, self._other_rows, budget)
+        self._turn = turns.next_turn
+        return frozenset(turns.due)
 
     def _own_basin(self, i: int, prev: Peak, target: HandTarget) -> Peak:
         """The local optimum of the arm's own basin at ``t_i*``, climbed from the last one.
@@ -282,9 +313,10 @@ class MultiPreview(Controller):
         prev = Peak(q[self.field.redundant_index].copy(), q.copy(), -np.inf)  # the arm itself
         hold = prev
         out = []
+        due = self._due()
         for i, tf in enumerate(self.future_times(state.t)):
             target = self.path.target(float(tf))
-            peaks = self._ga_peaks(i, target)
+            peaks = self._ga_peaks(i, target, due)
             local = self._own_basin(i, prev, target)
             if np.isfinite(local.S):
                 prev = local
@@ -298,18 +330,20 @@ class MultiPreview(Controller):
                 tips = tip_positions(self.robot, np.array([c.q for c, _ in pool]))
                 keep = unique_shapes(tips, self.config.shape_tolerance)[: self.config.candidates]
             out.append(Stage(float(tf), [pool[j][0] for j in keep], [pool[j][1] for j in keep]))
-        self._steps += 1
         return out
 
-    def _ga_peaks(self, i: int, target: HandTarget) -> list[Peak]:
-        """GA i's peaks: stepped at ``target`` this period, or (``rotate``) its last ones."""
+    def _ga_peaks(self, i: int, target: HandTarget, due: frozenset[int]) -> list[Peak]:
+        """GA i's peaks: stepped at ``target`` if due (or it has none yet), else its last."""
         last = self._peaks[i]
-        if self.config.rotate and last is not None and self._steps % self.previews != i:
+        if last is not None and i not in due:
             return last
-        # re-evaluate every reevaluate_every of this GA's own steps (= periods unrotated)
+        # re-evaluate every reevaluate_every of this GA's own steps (= periods unbudgeted)
         fresh = self._ga_steps[i] % self.config.reevaluate_every == 0
         self._ga_steps[i] += 1
+        before = self.field.evaluations
         self._peaks[i] = self.gas[i].step(target, self.config.generations, fresh).peaks
+        self._ga_rows[i] = self.field.evaluations - before
+        self._period_ga_rows += self._ga_rows[i]
         return self._peaks[i] or []
 
     def _move_safe(self, state: ControlState, stages: list[Stage], k: int, a: int, b: int) -> bool:
@@ -379,7 +413,19 @@ class MultiPreview(Controller):
         return q_ref
 
     def reference(self, state: ControlState) -> ControlOutput:
-        """Step the GAs, select the sequence, and form ``q_ref`` (Eq. 27-28)."""
+        """Step the GAs, select the sequence, and form ``q_ref`` (Eq. 27-28).
+
+        Also measures the period's chart + S rows outside the GAs' steps, for the
+        work budget's next estimate.
+        """
+        before = self.field.evaluations
+        self._period_ga_rows = 0
+        out = self._preview(state)
+        self._other_rows = self.field.evaluations - before - self._period_ga_rows
+        return out
+
+    def _preview(self, state: ControlState) -> ControlOutput:
+        """:meth:`reference` without the work budget's measurement."""
         q = np.asarray(state.conf.q)
         stages = self.stages(state)
         choice = self.select(state, stages)
