@@ -68,6 +68,16 @@ def test_batch_equals_single(pa10):
         assert_close(batch.hand_rotation[k], conf.hand_placement().rotation, 0.0, "hand")
 
 
+def test_tip_positions_equal_the_configurations_with_a_reused_workspace(any_robot):
+    rng = np.random.default_rng(5)
+    Q = any_robot.random_configurations(5, rng)
+    data = any_robot.model.createData()
+    tip_positions(any_robot, Q[::-1], data)  # the workspace holds other placements
+    for tips in (tip_positions(any_robot, Q), tip_positions(any_robot, Q, data)):
+        for k, q in enumerate(Q):
+            assert np.array_equal(tips[k], Configuration(any_robot, q).tip_positions()), k
+
+
 def test_configuration_q_is_read_only(pa10):
     q = np.zeros(7)
     conf = Configuration(pa10, q)

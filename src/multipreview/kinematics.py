@@ -196,23 +196,29 @@ class LinkKinematics(NamedTuple):
     hand_rotation: NDArray[np.float64]
 
 
-def tip_positions(robot: Robot, Q: ArrayLike) -> NDArray[np.float64]:
+def tip_positions(robot: Robot, Q: ArrayLike, data: pin.Data | None = None) -> NDArray[np.float64]:
     """World positions of every link tip for a batch ``Q: (N, nq)``: ``(N, n, 3)`` [m] (Eq. 3).
 
-    :meth:`Configuration.tip_positions` of each row, with no Jacobians computed.
+    :meth:`Configuration.tip_positions` of each row (the same numbers: Pinocchio's
+    joint placements, then only the tip frames' placements), with no Jacobians.
+
+    Args:
+        robot: the arm.
+        Q: ``(N, nq)`` configurations [rad].
+        data: Pinocchio workspace of ``robot.model`` to reuse (None: a new one, 36 us on
+            the PA10); the caller owns it, one per thread.
 
     Raises:
         ShapeError: Q has the wrong shape, NaN or inf.
     """
     Q = robot.check_batch(Q)
-    ids = robot.tip_frame_ids
-    data = robot.model.createData()
-    tips = np.empty((Q.shape[0], len(ids), 3))
-    for k, q in enumerate(Q):
-        pin.framesForwardKinematics(robot.model, data, q)
-        for i, f in enumerate(ids):
-            tips[k, i] = data.oMf[f].translation
-    return tips
+    ids, model = robot.tip_frame_ids, robot.model
+    data = model.createData() if data is None else data
+    rows = []
+    for q in Q:
+        pin.forwardKinematics(model, data, q)
+        rows.append([pin.updateFramePlacement(model, data, f).translation for f in ids])
+    return np.array(rows, dtype=float).reshape(Q.shape[0], len(ids), 3)
 
 
 def link_kinematics(robot: Robot, Q: ArrayLike) -> LinkKinematics:

@@ -244,6 +244,7 @@ class MultiPreview(Controller):
         self._peaks: list[list[Peak] | None] = [None] * self.previews
         self._ga_steps = [0] * self.previews
         self._reset_budget()
+        self._tip_data = self.robot.model.createData()  # the shapes' kinematics
 
     @classmethod
     def from_settings(
@@ -327,7 +328,8 @@ class MultiPreview(Controller):
             pool = [(c, k) for c, k in pool if c.S > 0]
             keep: list[int] = []
             if pool:
-                tips = tip_positions(self.robot, np.array([c.q for c, _ in pool]))
+                Q = np.array([c.q for c, _ in pool])
+                tips = tip_positions(self.robot, Q, self._tip_data)
                 keep = unique_shapes(tips, self.config.shape_tolerance)[: self.config.candidates]
             out.append(Stage(float(tf), [pool[j][0] for j in keep], [pool[j][1] for j in keep]))
         return out
