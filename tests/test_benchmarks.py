@@ -126,3 +126,20 @@ def test_transition_benchmark_runs():
     assert result["bench"] == "transition" and set(result["check_median_s"]) == {"pa10-paper"}
     assert set(result["check_median_s"]["pa10-paper"]) == {"whole", "rounds", "python"}
     assert result["moves"]["pa10-paper"] > 0
+
+
+def test_global_gap_takes_the_scenes_where_the_global_reference_is_furthest_below(monkeypatch):
+    from multipreview.suite.report import results_with_labels
+
+    sys.path.insert(0, str(BENCH))
+    from global_gap import worst_scenes
+
+    monkeypatch.chdir(BENCH.parent)  # the sweep's paths are relative to the repository
+    suite = BENCH.parent / "docs" / "suite-full"
+    rows = results_with_labels(suite)
+    S = {(r["scenario"], r["controller"]): float(r["mean_S_full"]) for r in rows}
+    feasible = {r["scenario"] for r in rows if r["feasible"] == "feasible"}
+    gaps = sorted(S[s, "GlobalReference"] - S[s, "MultiPreview"] for s in feasible)
+    worst = worst_scenes(suite, 3)
+    assert [g for _, _, g in worst] == gaps[:3] and gaps[0] < 0
+    assert all(path.exists() and path.stem == name for name, path, _ in worst)
