@@ -29,7 +29,7 @@ from multipreview.config import check_fields, require
 from multipreview.distribution import AMSIPMap, amsip_map
 from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
-from multipreview.kernels.planning import dp_step
+from multipreview.kernels.planning import dp_back_step, dp_step
 from multipreview.path import HandPath
 from multipreview.preview.base import (
     Controller,
@@ -59,6 +59,12 @@ class GlobalConfig:
             with one, the maps lose the arm's branch at narrow passages, on
             pa10-paper at 15 s; 1 was the default before 2026-12-15). The suite's
             feasibility labels are planned with this default.
+        replan: close the loop on the plan: at each stage time, the rest of the plan
+            becomes the best way on (:func:`plan_policy`, the DP run backwards over
+            the same maps and moves) from the arm's own cell there, where that cell
+            has one (else the plan is kept). The plan alone is open loop: an arm that
+            the control law's barriers hold back keeps being pulled towards a plan
+            that has gone on without it (``benchmarks/global_gap.py``).
     """
 
     stage: float = 1.0
@@ -66,6 +72,7 @@ class GlobalConfig:
     lead: float = 0.5
     local: float = 1.0
     branch_starts: int = 20
+    replan: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -252,14 +259,69 @@ def plan_global(
         backs.append(back)
     cells = _backtrack(values, backs)
     K = len(values)
-    used = maps[:K]
-    Z = np.array([[m.q1[a], m.q2[b]] for m, (a, b) in zip(used, cells, strict=True)])
-    Q = np.array([m.Q[a, b] for m, (a, b) in zip(used, cells, strict=True)])
-    S = np.array([m.S[a, b] for m, (a, b) in zip(used, cells, strict=True)])
+    Z, Q, S = _cell_values(maps[:K], cells)
     return GlobalPlan(
-        all_times[:K], cells, Z, Q, S, float(values[-1][tuple(cells[-1])]), used, window,
+        all_times[:K], cells, Z, Q, S, float(values[-1][tuple(cells[-1])]), maps[:K], window,
         K == len(all_times),
     )  # fmt: skip
+
+
+def _cell_values(
+    maps: list[AMSIPMap], cells: NDArray[np.intp]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``Z (K, 2)``, ``Q (K, nq)`` and ``S (K,)`` of one cell of each stage's map."""
+    Z = np.array([[m.q1[a], m.q2[b]] for m, (a, b) in zip(maps, cells, strict=True)])
+    Q = np.array([m.Q[a, b] for m, (a, b) in zip(maps, cells, strict=True)])
+    S = np.array([m.S[a, b] for m, (a, b) in zip(maps, cells, strict=True)])
+    return Z, Q, S
+
+
+class PlanPolicy(NamedTuple):
+    """The DP's value-to-go over a plan's stage maps: the best way on from every cell.
+
+    Attributes:
+        values: ``(K, A, B)`` the largest sum of S from each stage's cell to the plan's
+            last stage, over the same moves as the plan's (-inf: no safe way on).
+        ahead: ``(K - 1, A, B, 2)`` each cell's best next cell (-1: none).
+    """
+
+    values: NDArray[np.float64]
+    ahead: NDArray[np.intp]
+
+
+def plan_policy(plan: GlobalPlan, vmax: NDArray[np.float64], step: float) -> PlanPolicy:
+    """Backward DP over ``plan.maps`` (:func:`~multipreview.kernels.planning.dp_back_step`).
+
+    Args:
+        plan: a plan of :func:`plan_global` (its maps and stage times).
+        vmax: ``(2,)`` the redundant joints' speed limits [rad/s].
+        step: the maps' grid step [rad].
+    """
+    maps, times = plan.maps, plan.times
+    last = maps[-1].S
+    values = np.empty((len(maps), *last.shape))
+    ahead = np.empty((len(maps) - 1, *last.shape, 2), dtype=np.intp)
+    values[-1] = np.where(last > 0, last, -np.inf)
+    for k in range(len(maps) - 2, -1, -1):
+        w = _window(vmax, float(times[k + 1] - times[k]), step)
+        here, nxt = maps[k].S, maps[k + 1].S
+        dp_back_step(values[k + 1], here, here > 0, nxt > 0, int(w[0]), int(w[1]), values[k],
+                     ahead[k])  # fmt: skip
+    return PlanPolicy(values, ahead)
+
+
+def rollout(policy: PlanPolicy, k: int, cell: tuple[int, int]) -> NDArray[np.intp] | None:
+    """``(K - k, 2)`` the best cells from ``cell`` of stage k to the last stage, or None.
+
+    None when the cell has no safe way on (its value is -inf).
+    """
+    if not np.isfinite(policy.values[k][cell]):
+        return None
+    cells = [cell]
+    for ahead in policy.ahead[k:]:
+        a, b = cells[-1]
+        cells.append((int(ahead[a, b, 0]), int(ahead[a, b, 1])))
+    return np.array(cells, dtype=np.intp)
 
 
 class GlobalReference(Controller):
@@ -288,6 +350,8 @@ class GlobalReference(Controller):
         self.config = config or GlobalConfig()
         self.local = local or NoPreviewConfig()
         self.plan: GlobalPlan | None = None
+        self.policy: PlanPolicy | None = None
+        self._stage = 0  # the last stage the plan was closed at
 
     @classmethod
     def from_settings(
@@ -307,11 +371,35 @@ class GlobalReference(Controller):
             np.radians(self.config.step_deg),
             starts=self.config.branch_starts,
         )
+        vmax = self.field.robot.velocity_limit[self.field.redundant_index]
+        step = np.radians(self.config.step_deg)
+        self.policy = plan_policy(self.plan, vmax, step) if self.config.replan else None
+        self._stage = 0
+
+    def _close_loop(self, state: ControlState) -> None:
+        """``replan``: at a stage time, the rest of the plan from the arm's own cell."""
+        plan, policy = self.plan, self.policy
+        if plan is None or policy is None:
+            return
+        k = int(np.searchsorted(plan.times, state.t + 1e-9, side="right")) - 1
+        if k <= self._stage or k >= len(plan.times) - 1:
+            return
+        self._stage = k
+        z = np.asarray(state.conf.q)[self.field.redundant_index]
+        m = plan.maps[k]
+        cell = (int(np.argmin(np.abs(m.q1 - z[0]))), int(np.argmin(np.abs(m.q2 - z[1]))))
+        ahead = rollout(policy, k, cell)
+        if ahead is None:
+            return
+        cells = np.vstack([plan.cells[:k], ahead])
+        Z, Q, S = _cell_values(plan.maps, cells)
+        self.plan = plan._replace(cells=cells, Z=Z, Q=Q, S=S, value=float(S.sum()))
 
     def reference(self, state: ControlState) -> ControlOutput:
         """The plan's redundant values at ``t + lead`` (plus the local step, ``config.local``)."""
         if self.plan is None:
             self.prepare(state)
+        self._close_loop(state)
         assert self.plan is not None
         q = np.asarray(state.conf.q)
         if state.t > self.plan.times[-1] + 1e-9 and state.t < self.path.duration:
