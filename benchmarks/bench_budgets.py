@@ -3,7 +3,9 @@
 Each variant (``NAME@table.key=value``) runs in closed loop on pa10-paper after a
 warm-up run; reported: the step's median and p95, its ratio to MultiPreview's
 median, the chart rows per step (the field's work counter over the run, the reset
-included) and the run's mean S (which a budget may change).
+included), the mean rows of a period in the GAs' steps and outside them
+(``MultiPreview.period_rows``, the reset not included) and the run's mean S (which a
+budget may change).
 
 Usage: ``python benchmarks/bench_budgets.py [--quick] [--duration 3] [--baseline OLD.json]``
 """
@@ -13,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from _common import arguments, finish, print_table
+from multipreview.preview import ControlOutput, ControlState, MultiPreview
+from multipreview.preview.multi_preview import PeriodRows
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
@@ -27,28 +31,46 @@ VARIANTS = (
 )
 
 
+def recorded(ctrl: MultiPreview) -> list[PeriodRows]:
+    """Each period's rows of ``ctrl`` (in the GAs, outside them), filled as it runs."""
+    periods: list[PeriodRows] = []
+    reference = ctrl.reference
+
+    def wrapped(state: ControlState) -> ControlOutput:
+        out = reference(state)
+        periods.append(ctrl.period_rows)
+        return out
+
+    ctrl.reference = wrapped  # type: ignore[method-assign]
+    return periods
+
+
 def main() -> None:
     args = arguments(__doc__, "a short run (tests)", duration=3.0)
     duration = 0.1 if args.quick else args.duration
     scen = load_scenario("pa10-paper")
     for name in VARIANTS:  # warm-up: compilation, first calls
         simulate(scen, scen.controller(name), SimulationConfig(duration=0.02))
-    median, p95, rows, mean_S = {}, {}, {}, {}
+    median, p95, rows, mean_S, split = {}, {}, {}, {}, {}
     for name in VARIANTS:
         ctrl = scen.controller(name)
+        assert isinstance(ctrl, MultiPreview)
         before = ctrl.field.evaluations
+        periods = recorded(ctrl)
         run = simulate(scen, ctrl, SimulationConfig(duration=duration))
         median[name] = float(np.median(run.step_time))
         p95[name] = float(np.percentile(run.step_time, 95))
         rows[name] = (ctrl.field.evaluations - before) / run.t.size
+        split[name] = np.mean(periods, axis=0).tolist()
         mean_S[name] = float(np.mean(run.S))
     base = median[VARIANTS[0]]
     print_table(
         f"Work budgets on {scen.name} ({duration:g} s at 10 ms, 1 thread, after a warm-up)",
-        ["variant", "median ms", "p95 ms", "ratio", "rows/step", "mean S"],
+        ["variant", "median ms", "p95 ms", "ratio", "rows/step", "GA rows", "other rows",
+         "mean S"],
         [
             [n, f"{median[n] * 1e3:.2f}", f"{p95[n] * 1e3:.2f}", f"{median[n] / base:.2f}",
-             f"{rows[n]:.0f}", f"{mean_S[n]:.4f}"]
+             f"{rows[n]:.0f}", f"{split[n][0]:.0f}", f"{split[n][1]:.0f}", f"{mean_S[n]:.4f}"]
             for n in VARIANTS
         ],
     )  # fmt: skip
@@ -59,6 +81,7 @@ def main() -> None:
         "step_p95_s": p95,
         "ratio": {n: median[n] / base for n in VARIANTS},
         "rows_per_step": rows,
+        "period_rows_mean": {n: {"ga": split[n][0], "other": split[n][1]} for n in VARIANTS},
         "mean_S": mean_S,
     }
     finish(result, args.baseline)

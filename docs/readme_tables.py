@@ -31,6 +31,10 @@ ROOT = Path(__file__).resolve().parents[1]
 #: the dead-end suite's sweep (``multipreview sweep suites/deadend/list.txt``)
 DEADEND_SWEEP = ROOT / "docs" / "suite-deadend"
 BUDGETS = "MultiPreview@preview.rotate=true@ga.hill_cache=10"
+#: the row budget, the real-time split's simulation, the global reference's closed loop
+ROWS = "MultiPreview@preview.rows=450"
+SPLIT = "SplitPreview@split.delay=2"
+REPLAN = "GlobalReference@global.replan=true"
 #: the global reference's variants (its defaults since 2026-12-15: local = 1, 20 starts)
 GLOBAL_NO_LOCAL = "GlobalReference@global.local=0"
 GLOBAL_ONE_START = "GlobalReference@global.branch_starts=1"
@@ -43,10 +47,13 @@ LABEL = {
     "SinglePreview@preview.local=0": "SinglePreview, Eq. 27 (local = 0)",
     "MultiPreview@preview.local=0": "MultiPreview, Eq. 27 (local = 0)",
     BUDGETS: "MultiPreview, rotate + hill cache",
+    ROWS: "MultiPreview, 450 rows a period",
+    SPLIT: "SplitPreview, q_ref 2 periods late",
+    REPLAN: "GlobalReference, replanned at each stage",
 }
 OURS = ["NoPreview", "SinglePreview", "MultiPreview", "SinglePreview@preview.local=0",
-        "MultiPreview@preview.local=0", BUDGETS, "GlobalReference", GLOBAL_NO_LOCAL,
-        GLOBAL_ONE_START, GLOBAL_PLAN]  # fmt: skip
+        "MultiPreview@preview.local=0", BUDGETS, ROWS, SPLIT, "GlobalReference", REPLAN,
+        GLOBAL_NO_LOCAL, GLOBAL_ONE_START, GLOBAL_PLAN]  # fmt: skip
 PEERS = ["NoPreview", "MultiPreview", "GlobalReference", "PinkBarrier", "MinkAvoid"]
 DESIGNED = ["pa10-paper", "planar4", "pa10-trap", "planar4-trap"]
 #: a previous sweep's controllers, renamed for the pairs (its defaults had local = 1)
@@ -58,6 +65,8 @@ PAIRS = [("MultiPreview", "SinglePreview"), ("MultiPreview", "NoPreview"),
          ("SinglePreview", "NoPreview"), ("GlobalReference", "MultiPreview"),
          ("MultiPreview", "MultiPreview@preview.local=0"),
          ("SinglePreview", "SinglePreview@preview.local=0"), (BUDGETS, "MultiPreview"),
+         (ROWS, "MultiPreview"), (SPLIT, "MultiPreview"), (REPLAN, "GlobalReference"),
+         (REPLAN, "MultiPreview"),
          ("GlobalReference", GLOBAL_NO_LOCAL), ("GlobalReference", GLOBAL_ONE_START),
          (GLOBAL_PLAN, "MultiPreview"),
          *((old.split(" ")[0], old) for old in PREVIOUS.values())]  # fmt: skip

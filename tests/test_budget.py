@@ -174,9 +174,9 @@ def test_a_row_budget_steps_as_many_gas_as_its_estimate_fits():
             fits.append(i)
             spent += ga_rows[i]
         assert sorted(stepped) == sorted(fits), n
-        assert ctrl.field.evaluations - rows0 == ctrl._other_rows + sum(
-            ctrl._ga_rows[i] for i in stepped
-        )
+        ga_rows = sum(ctrl._ga_rows[i] for i in stepped)
+        assert ctrl.field.evaluations - rows0 == ctrl._other_rows + ga_rows
+        assert ctrl.period_rows == (ga_rows, ctrl._other_rows)
         counts.append(len(stepped))
     assert 1 in counts and max(counts) > 1  # the budget decides, period by period
 

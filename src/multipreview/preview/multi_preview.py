@@ -158,6 +158,18 @@ class PreviewConfig:
         return TransitionConfig(self.max_step_deg, self.min_step_deg)
 
 
+class PeriodRows(NamedTuple):
+    """The chart + S rows of the last period (the field's work counter).
+
+    Attributes:
+        ga: rows of the GAs' steps (their generations and hill-valley tests).
+        other: the rest: climbs, held joints, transition checks, waypoints, blend.
+    """
+
+    ga: int
+    other: int
+
+
 class Stage(NamedTuple):
     """The candidates at one future time.
 
@@ -271,6 +283,11 @@ class MultiPreview(Controller):
         self._reset_budget()
         for ga, tf in zip(self.gas, self.future_times(state.t), strict=True):
             ga.solve(self.path.target(float(tf)), fresh=True)
+
+    @property
+    def period_rows(self) -> PeriodRows:
+        """The last :meth:`reference`'s rows, in the GAs and outside them."""
+        return PeriodRows(self._period_ga_rows, self._other_rows)
 
     def _reset_budget(self) -> None:
         """The work budget's state: the GA first in turn and the last measured rows."""
