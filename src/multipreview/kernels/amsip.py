@@ -201,14 +201,22 @@ def link_volume(i, J, Qm, B, sig, g, closed_form):
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def evaluate_row(q, prob, sc, ranks_out, vol_out, dist_out):
-    """Evaluate one configuration q [rad]; return True if it needs the reference backend.
+    """Evaluate one configuration q [rad]; return True if it needs the reference backend."""
+    chain_frames(q, prob, sc.fr)
+    return evaluate_frames(sc.fr, prob, sc, ranks_out, vol_out, dist_out)
 
-    The NamedTuples are unpacked here once per row: the helpers take arrays.
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def evaluate_frames(fr, prob, sc, ranks_out, vol_out, dist_out):
+    """:func:`evaluate_row` of the configuration whose kinematics ``fr`` holds.
+
+    ``fr`` a :class:`~multipreview.kernels.kinematics.Frames` of q (``sc.fr``, or the
+    chart's own after its last solve: the same numbers, computed once). The
+    NamedTuples are unpacked here once per row: the helpers take arrays.
     """
-    n = q.shape[0]
-    fr, J, Qm, B, sig = sc.fr, sc.J, sc.Qm, sc.B, sc.sig
+    n = fr.tips.shape[0]
+    J, Qm, B, sig = sc.J, sc.Qm, sc.B, sc.sig
     generic, closed_form = prob.generic, prob.closed_form
-    chain_frames(q, prob, fr)
     task_jacobians(fr.tips, fr.pw, fr.aw, prob.prismatic, prob.rows, J, sc.col)
     flag = hand_null_space(J, sc.A, Qm, sc.v)
     for i in range(n - 1):

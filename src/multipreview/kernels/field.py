@@ -19,7 +19,7 @@ from numba import njit, prange
 from numpy.typing import NDArray
 
 from multipreview.kernels import CONVERGED, NO_NRT
-from multipreview.kernels.amsip import AmsipProblem, AmsipScratch, amsip_scratch, evaluate_row
+from multipreview.kernels.amsip import AmsipProblem, AmsipScratch, amsip_scratch, evaluate_frames
 from multipreview.kernels.chart import ChartProblem, ChartScratch, chart_newton, chart_scratch
 
 
@@ -82,7 +82,7 @@ def solve_one(q, z, rp, sc):
 def evaluation_value(q, vols, dists, safety, lower, upper):
     """S of one evaluated row (as ``Evaluator._values``): AMSI times the potential factor.
 
-    ``vols, dists (L,)`` from :func:`~multipreview.kernels.amsip.evaluate_row`,
+    ``vols, dists (L,)`` from :func:`~multipreview.kernels.amsip.evaluate_frames`,
     ``safety`` the safety distance d_s [m]; -inf outside the joint limits.
     """
     amsi = 0.0
@@ -126,7 +126,7 @@ def solve_row(q, z, cp, p_d, R_d, max_iter, ap, safety, csc, asc, ranks, vols, d
         return -np.inf, st, res, it, False
     if it == 0 and not np.isnan(known) and _same(q, start):
         return known, st, res, it, False
-    flag = evaluate_row(q, ap, asc, ranks, vols, dists)
+    flag = evaluate_frames(csc.fr, ap, asc, ranks, vols, dists)  # the chart's last kinematics
     return evaluation_value(q, vols, dists, safety, cp.lower, cp.upper), st, res, it, flag
 
 

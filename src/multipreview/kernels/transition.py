@@ -69,11 +69,17 @@ def min_distance(q, ap, sc, dist, lower, upper):
     ``ap`` the evaluator's :class:`~multipreview.kernels.amsip.AmsipProblem`, ``sc``
     its scratch, ``dist (L,)`` scratch, ``lower, upper (n,)`` the joint limits [rad].
     """
+    chain_frames(q, ap, sc.fr)
+    return frames_min_distance(q, sc.fr, ap, sc, dist, lower, upper)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def frames_min_distance(q, fr, ap, sc, dist, lower, upper):
+    """:func:`min_distance` of q whose kinematics ``fr`` holds (the chart's, after its solve)."""
     for j in range(q.shape[0]):
         if not (lower[j] <= q[j] and upper[j] >= q[j]):
             return -np.inf
-    chain_frames(q, ap, sc.fr)
-    link_distances(ap, sc.fr.Rw, sc.fr.pw, sc.ds, dist)
+    link_distances(ap, fr.Rw, fr.pw, sc.ds, dist)
     d = np.inf
     for i in range(dist.shape[0]):
         d = min(d, dist[i])
@@ -97,7 +103,7 @@ def _solve_point(q, z, f, q_a, q_b, cp, p_d, R_d, ap, lower, upper, sc):
         st, _, _ = chart_newton(q, z, cp, p_d, R_d, cp.max_iter, sc.chart)
     if st != CONVERGED:
         return -np.inf, retried
-    return min_distance(q, ap, sc.amsip, sc.dists, lower, upper), retried
+    return frames_min_distance(q, sc.chart.fr, ap, sc.amsip, sc.dists, lower, upper), retried
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
