@@ -35,7 +35,12 @@ def worst_scenes(results: Path, worst: int) -> list[tuple[str, Path, float]]:
 
     Run from the folder the sweep ran in (``sweep.json``'s paths are relative to it).
 
-    Returns ``(name, scenario file, difference)``, the most negative first.
+    Args:
+        results: the sweep's folder (``results.csv``, ``sweep.json``).
+        worst: how many scenes.
+
+    Returns:
+        ``(name, scenario file, difference)`` of each, the most negative first.
     """
     rows = results_with_labels(results)  # the labels stored now
     mean = {(r["scenario"], r["controller"]): float(r["mean_S_full"]) for r in rows}
@@ -71,7 +76,7 @@ def stage_rows(path: Path) -> tuple[list[list[str]], dict[str, float | None]]:
         if apart > OFF_BRANCH and off_at is None:
             off_at = float(t)
         j = min(int(np.searchsorted(tracked.t, t - 1e-9)), tracked.t.size - 1)
-        multi_sum += float(run.S[i])
+        multi_sum += float(run.S[i]) if run.t[i] >= t - 1e-9 else 0.0  # 0 after a stop
         tracked_sum += float(tracked.S[j]) if tracked.t[j] >= t - 1e-9 else 0.0
         rows.append([scen.name, f"{t:.1f}", f"{run.S[i]:.3f}", f"{m.S[a, b]:.3f}",
                      f"{apart:.2f}", f"{plan.S[k]:.3f}", f"{tracked.S[j]:.3f}"])  # fmt: skip

@@ -153,32 +153,45 @@ def test_a_row_budget_spans_rotate_to_the_unbudgeted_controller():
 
 
 def test_a_row_budget_steps_as_many_gas_as_its_estimate_fits():
+    """The GAs stepped each period, against an estimate kept here from each GA's calls."""
+    from multipreview.preview.budget import budget_turns
+
     scen = load_scenario("planar4")
-    ctrl = scen.controller("MultiPreview@preview.rows=450")
+    ctrl = scen.controller("MultiPreview@preview.rows=450@preview.reevaluate_every=4")
     assert isinstance(ctrl, MultiPreview)
     state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
     ctrl.prepare(state)
-    ctrl.reference(state)  # period 0: every GA steps
-    counts = []
-    for n in range(1, 30):
-        expect = ctrl._turn, list(ctrl._ga_rows), ctrl._other_rows
-        before = [ga.generations for ga in ctrl.gas]
+    calls: list[list[tuple[bool, int]]] = [[], [], []]  # (re-evaluated, rows) of each step
+    for i, ga in enumerate(ctrl.gas):
+
+        def spy(target, generations=1, reevaluate=True, _i=i, _step=ga.step):
+            before = ctrl.field.evaluations
+            out = _step(target, generations, reevaluate)
+            calls[_i].append((reevaluate, ctrl.field.evaluations - before))
+            return out
+
+        ga.step = spy  # type: ignore[method-assign]
+    ctrl.reference(state)  # period 0: every GA steps, and the turn moves on by one
+    turn, counts, kinds = 1, [], set()
+    for n in range(1, 40):
+        estimate = []
+        for c in calls:
+            fresh = len(c) % 4 == 0  # this GA's next step re-evaluates
+            same = [rows for f, rows in c if f == fresh]
+            estimate.append(same[-1] if same else c[-1][1])
+            kinds.add(bool(same) and fresh)
+        due = budget_turns(turn, estimate, ctrl.period_rows.other, 450).due
+        before = [len(c) for c in calls]
         rows0 = ctrl.field.evaluations
         ctrl.reference(ControlState(0.01 * n, state.conf))
-        stepped = [i for i, ga in enumerate(ctrl.gas) if ga.generations != before[i]]
-        turn, ga_rows, other = expect
-        fits, spent = [turn], other + ga_rows[turn]  # brute force over the turn order
-        for i in [(turn + k) % 3 for k in (1, 2)]:
-            if spent + ga_rows[i] > 450:
-                break
-            fits.append(i)
-            spent += ga_rows[i]
-        assert sorted(stepped) == sorted(fits), n
-        ga_rows = sum(ctrl._ga_rows[i] for i in stepped)
-        assert ctrl.field.evaluations - rows0 == ctrl._other_rows + ga_rows
-        assert ctrl.period_rows == (ga_rows, ctrl._other_rows)
+        stepped = [i for i, c in enumerate(calls) if len(c) > before[i]]
+        assert stepped == sorted(due), n
+        turn = (due[-1] + 1) % 3
+        ga_rows = sum(calls[i][-1][1] for i in stepped)
+        assert ctrl.period_rows == (ga_rows, ctrl.field.evaluations - rows0 - ga_rows), n
         counts.append(len(stepped))
     assert 1 in counts and max(counts) > 1  # the budget decides, period by period
+    assert True in kinds  # a re-evaluating step was estimated from one of its kind
 
 
 def test_a_row_budget_is_validated():
@@ -193,3 +206,42 @@ def test_a_row_budget_is_validated():
         PreviewConfig(rows=300, rotate=True)
     with pytest.raises(MultipreviewError, match=r"PreviewConfig\.rows"):
         PreviewConfig(rows=2.5)  # type: ignore[arg-type]
+
+
+def test_a_reset_repeats_the_run_of_a_new_controller():
+    """The GAs restart from their seeds, the row budget's turn and estimates start again."""
+    from multipreview.simulation import SimulationConfig, simulate
+
+    scen = load_scenario("planar4")
+    config = SimulationConfig(duration=0.3)
+    for name in ("MultiPreview", "MultiPreview@preview.rows=450"):
+        used = scen.controller(name)
+        simulate(scen, used, config)
+        rows0 = used.field.evaluations
+        again = simulate(scen, used, config)  # reset by simulate
+        rows1 = used.field.evaluations
+        new = scen.controller(name)
+        fresh = simulate(scen, new, config)
+        assert np.array_equal(again.q_ref, fresh.q_ref), name
+        assert rows1 - rows0 == new.field.evaluations - rows1, name  # the same work
+
+
+def test_rotate_steps_one_ga_a_period_even_when_steps_cost_no_rows():
+    """With no generations and no re-evaluation a GA's step solves nothing: still one a period."""
+    scen = load_scenario("planar4")
+    name = "MultiPreview@preview.rotate=true@preview.generations=0@preview.reevaluate_every=1000"
+    ctrl = scen.controller(name)
+    assert isinstance(ctrl, MultiPreview)
+    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
+    ctrl.prepare(state)
+    steps = [0, 0, 0]
+    for i, ga in enumerate(ctrl.gas):
+
+        def spy(target, generations=1, reevaluate=True, _i=i, _step=ga.step):
+            steps[_i] += 1
+            return _step(target, generations, reevaluate)
+
+        ga.step = spy  # type: ignore[method-assign]
+    for n in range(7):
+        ctrl.stages(ControlState(0.01 * n, state.conf))
+    assert steps == [3, 3, 3]  # period 0 all three, then 0, 1, 2, 0, 1, 2 in turn

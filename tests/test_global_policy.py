@@ -4,20 +4,24 @@ from __future__ import annotations
 
 import itertools
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
-from multipreview.kernels.planning import _line_safe, dp_back_step
+from multipreview.kernels.planning import _line_safe
 from multipreview.preview import GlobalReference
-from multipreview.preview.global_reference import plan_global, plan_policy, rollout
+from multipreview.preview.global_reference import GlobalPlan, plan_global, plan_policy, rollout
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
 SUITE = Path(__file__).resolve().parents[1] / "suites" / "generated"
 
 
-def _brute_force(S: list[np.ndarray], w: int) -> np.ndarray:
-    """Value-to-go of every first-stage cell by enumerating every sequence of cells."""
+def _brute_force(S: list[np.ndarray], windows: list[tuple[int, int]]) -> np.ndarray:
+    """Value-to-go of every first-stage cell by enumerating every sequence of cells.
+
+    ``windows[k]``: the cells each redundant joint may move from stage k to k + 1.
+    """
     A, B = S[0].shape
     cells = list(itertools.product(range(A), range(B)))
     best = np.full((A, B), -np.inf)
@@ -26,7 +30,7 @@ def _brute_force(S: list[np.ndarray], w: int) -> np.ndarray:
             continue
         moves = itertools.pairwise(seq)
         if all(
-            abs(a[0] - b[0]) <= w and abs(a[1] - b[1]) <= w
+            abs(a[0] - b[0]) <= windows[k][0] and abs(a[1] - b[1]) <= windows[k][1]
             and _line_safe(a[0], a[1], b[0], b[1], S[k] > 0, S[k + 1] > 0)
             for k, (a, b) in enumerate(moves)
         ):  # fmt: skip
@@ -35,18 +39,33 @@ def _brute_force(S: list[np.ndarray], w: int) -> np.ndarray:
 
 
 def test_the_backward_dp_is_the_best_sum_over_every_sequence():
+    """Unequal windows per joint, and a shorter last stage with a window of its own."""
     rng = np.random.default_rng(3)
-    S = [np.where(rng.random((5, 4)) < 0.3, -1.0, rng.random((5, 4))) for _ in range(3)]
-    values = [np.where(S[2] > 0, S[2], -np.inf)]
-    for k in (1, 0):
-        W, ahead = np.empty((5, 4)), np.empty((5, 4, 2), dtype=np.intp)
-        dp_back_step(values[0], S[k], S[k] > 0, S[k + 1] > 0, 2, 2, W, ahead)
-        values.insert(0, W)
-    expected = _brute_force(S, 2)
+    S = [np.where(rng.random((6, 4)) < 0.3, -1.0, rng.random((6, 4))) for _ in range(3)]
+    times = np.array([0.0, 1.0, 1.5])  # windows ceil(v dt / step) + 1: (3, 2), then (2, 2)
+    maps = [SimpleNamespace(S=s) for s in S]
+    plan = GlobalPlan(
+        times,
+        np.zeros((3, 2), np.intp),
+        np.zeros((3, 2)),
+        np.zeros((3, 1)),
+        np.ones(3),
+        0.0,
+        maps,
+        np.zeros(2, np.intp),
+        True,
+    )  # type: ignore[arg-type]
+    policy = plan_policy(plan, np.array([2.0, 1.0]), 1.0)
+    expected = _brute_force(S, [(3, 2), (2, 2)])
     assert np.isfinite(expected).any() and not np.isfinite(expected).all()
-    assert np.allclose(values[0], expected, atol=1e-12) and np.array_equal(
-        np.isfinite(values[0]), np.isfinite(expected)
-    )
+    got = policy.values[0]
+    assert np.array_equal(np.isfinite(got), np.isfinite(expected))
+    assert np.allclose(got[np.isfinite(got)], expected[np.isfinite(expected)], atol=1e-12)
+    for a, b in np.argwhere(np.isfinite(got)):  # each rollout sums to its value
+        cells = rollout(policy, 0, (int(a), int(b)))
+        assert cells is not None
+        total = sum(S[k][c0, c1] for k, (c0, c1) in enumerate(cells))
+        assert abs(total - got[a, b]) <= 1e-12
 
 
 def test_a_rollout_from_the_start_is_as_good_as_the_forward_plan():
@@ -89,3 +108,14 @@ def test_replan_continues_the_plan_from_the_arms_own_cell_at_each_stage():
     open_loop, arm = plans[False]
     assert open_loop.policy is None and open_loop.plan is not None
     assert not np.array_equal(open_loop.plan.cells[1:4], arm)  # the arm is not on its plan
+
+
+def test_a_reset_closes_the_loop_from_the_first_stage_again():
+    scen = load_scenario(str(SUITE / "planar4" / "planar4-s0-013.toml"))
+    name = "GlobalReference@global.replan=true"
+    used = scen.controller(name)
+    config = SimulationConfig(duration=2.5)
+    simulate(scen, used, config)
+    again = simulate(scen, used, config)  # reset: plans and closes the loop anew
+    fresh = simulate(scen, scen.controller(name), config)
+    assert np.array_equal(again.q, fresh.q)

@@ -76,6 +76,14 @@ def test_tip_positions_equal_the_configurations_with_a_reused_workspace(any_robo
     for tips in (tip_positions(any_robot, Q), tip_positions(any_robot, Q, data)):
         for k, q in enumerate(Q):
             assert np.array_equal(tips[k], Configuration(any_robot, q).tip_positions()), k
+    hand = any_robot.tip_frame_ids[-1]
+    assert np.array_equal(data.oMf[hand].translation, tips[-1, -1])  # the caller's workspace
+
+
+def test_tip_positions_refuse_another_models_workspace(pa10, planar4):
+    with pytest.raises(ShapeError, match="tip_positions: data has"):
+        tip_positions(pa10, pa10.random_configurations(1, np.random.default_rng(0)),
+                      planar4.model.createData())  # fmt: skip
 
 
 def test_configuration_q_is_read_only(pa10):

@@ -209,11 +209,18 @@ def tip_positions(robot: Robot, Q: ArrayLike, data: pin.Data | None = None) -> N
             the PA10); the caller owns it, one per thread.
 
     Raises:
-        ShapeError: Q has the wrong shape, NaN or inf.
+        ShapeError: Q has the wrong shape, NaN or inf; ``data`` is not a workspace of
+            ``robot.model`` (its joint and frame counts differ).
     """
     Q = robot.check_batch(Q)
     ids, model = robot.tip_frame_ids, robot.model
     data = model.createData() if data is None else data
+    if len(data.oMi) != model.njoints or len(data.oMf) != model.nframes:
+        raise ShapeError(
+            f"tip_positions: data has {len(data.oMi)} joints and {len(data.oMf)} frames, "
+            f"robot {robot.name!r} has {model.njoints} and {model.nframes}: pass "
+            "robot.model.createData() or None"
+        )
     rows = []
     for q in Q:
         pin.forwardKinematics(model, data, q)

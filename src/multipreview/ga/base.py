@@ -285,6 +285,20 @@ class GeneticAlgorithm:
 
     # -- the GA ----------------------------------------------------------------------
 
+    def restart(self) -> None:
+        """Back to the state of construction: the seed's random stream, no population.
+
+        The hill-valley cache, the clearing winners and the counters go too, so that
+        a run after a restart repeats the run of a new GA with the same seed.
+        """
+        self.rng = np.random.default_rng(self.config.seed)
+        self.population = None
+        self._target = None
+        self._winners = None
+        self._hill_cache.clear()
+        self.evaluations = 0
+        self.generations = 0
+
     def reset(self, target: HandTarget) -> None:
         """A new random population at ``target`` (uniform genes, IK from the chart's home)."""
         self.population = None

@@ -4,6 +4,12 @@ A move from cell ``a`` of stage k to cell ``b`` of stage k + 1 is allowed when i
 is within the speed window and every grid cell that the straight segment from a to
 b crosses (sampled at half a cell) is safe (S > 0) in both stages' maps: the arm
 passes those redundant-joint values between the two stage times.
+
+The rule is symmetric: the window is, and :func:`_line_safe` samples the segment at
+``s / n`` for an odd ``n``, so no sample lies halfway between two cells and the
+segment from b to a crosses the same cells, each checked in both masks. So
+:func:`dp_step` with the two stages swapped is the DP run backwards (the value-to-go
+of stage k from stage k + 1's; :func:`multipreview.preview.global_reference.plan_policy`).
 """
 
 from __future__ import annotations
@@ -57,42 +63,3 @@ def dp_step(V_prev, S_next, safe_prev, safe_next, wa, wb, V_next, back):
                         back[b0, b1, 1] = a1
             if best > -np.inf:
                 V_next[b0, b1] = S_next[b0, b1] + best
-
-
-@njit(cache=True, nogil=True)
-def dp_back_step(W_next, S_here, safe_here, safe_next, wa, wb, W_here, ahead):
-    """One stage of the DP backwards: ``W_here[a] = S_here[a] + max W_next[b]`` over moves.
-
-    The value-to-go of stage k from stage k + 1's: the same moves as :func:`dp_step`
-    (the same window, and the segment from a at stage k to b at stage k + 1 checked
-    in the same direction), so a rollout of ``ahead`` from any cell is a best sequence
-    from there to the last stage.
-
-    Args:
-        W_next: ``(A, B)`` best sums from stage k + 1 to the end (-inf: no way).
-        S_here: ``(A, B)`` S of stage k's map.
-        safe_here: ``(A, B)`` bool, S > 0 in stage k's map.
-        safe_next: ``(A, B)`` bool, S > 0 in stage k + 1's map.
-        wa: window half-width along the first redundant joint [cells].
-        wb: window half-width along the second [cells].
-        W_here: ``(A, B)`` output (-inf where no allowed move leads on).
-        ahead: ``(A, B, 2)`` output, the best next cell (-1: none).
-    """
-    A, B = S_here.shape
-    for a0 in range(A):
-        for a1 in range(B):
-            W_here[a0, a1] = -np.inf
-            ahead[a0, a1, 0] = -1
-            ahead[a0, a1, 1] = -1
-            if not safe_here[a0, a1]:
-                continue
-            best = -np.inf
-            for b0 in range(max(0, a0 - wa), min(A, a0 + wa + 1)):
-                for b1 in range(max(0, a1 - wb), min(B, a1 + wb + 1)):
-                    w = W_next[b0, b1]
-                    if w > best and _line_safe(a0, a1, b0, b1, safe_here, safe_next):
-                        best = w
-                        ahead[a0, a1, 0] = b0
-                        ahead[a0, a1, 1] = b1
-            if best > -np.inf:
-                W_here[a0, a1] = S_here[a0, a1] + best

@@ -6,11 +6,13 @@ what is safe), so a budget can only choose which GAs step. They step in turn,
 starting with the one after the last GA that stepped by the budget, as long as
 the period's estimated chart + S rows stay within the budget; the first in turn
 always steps, so that every GA steps at least every p periods. The estimate is
-the last measured one: each GA's rows at its last step (its generations and
-hill-valley tests) and the rows of the rest of the last period.
+the last measured one: each GA's rows at its last step of the same kind (its
+generations and hill-valley tests; a step that re-evaluates the population costs a
+population more) and the rows of the rest of the last period. It is an estimate: a
+period can spend more than the budget.
 
-With a budget of 0 this is ``preview.rotate`` (one GA a period, in turn); with no
-budget every GA steps every period.
+A budget below every GA's rows steps one GA a period in turn, as ``preview.rotate``
+does; with no budget every GA steps every period.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ def budget_turns(turn: int, ga_rows: Sequence[int], other_rows: int, budget: flo
 
     Args:
         turn: the GA first in turn (``0 <= turn < p``).
-        ga_rows: ``(p,)`` the rows of each GA's last step.
+        ga_rows: ``(p,)`` each GA's estimated rows at its next step.
         other_rows: the rows the last period spent outside the GAs' steps.
         budget: rows a period may spend (``inf``: every GA steps; 0: one GA).
 

@@ -29,7 +29,7 @@ from multipreview.config import check_fields, require
 from multipreview.distribution import AMSIPMap, amsip_map
 from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
-from multipreview.kernels.planning import dp_back_step, dp_step
+from multipreview.kernels.planning import dp_step
 from multipreview.path import HandPath
 from multipreview.preview.base import (
     Controller,
@@ -93,7 +93,9 @@ class GlobalPlan(NamedTuple):
         Z: ``(K, 2)`` their redundant joint values [rad].
         Q: ``(K, nq)`` their configurations [rad].
         S: ``(K,)`` their S.
-        value: the sum of S (the DP optimum).
+        value: the sum of S (the DP optimum; after a ``replan`` the sum of the
+            plan's S as it now stands: the cells before the stage it was closed at,
+            then the best way on from the arm's cell there).
         maps: the stage maps.
         window: ``(2,)`` reachable cells per whole stage along each redundant joint (a
             shorter last stage has a smaller one).
@@ -290,12 +292,19 @@ class PlanPolicy(NamedTuple):
 
 
 def plan_policy(plan: GlobalPlan, vmax: NDArray[np.float64], step: float) -> PlanPolicy:
-    """Backward DP over ``plan.maps`` (:func:`~multipreview.kernels.planning.dp_back_step`).
+    """The DP run backwards over ``plan.maps``: :func:`dp_step` from stage k + 1 to k.
+
+    The move rule is symmetric (:mod:`multipreview.kernels.planning`), so these are the
+    plan's own moves, each stage with its own window (a shorter last stage has a
+    smaller one).
 
     Args:
         plan: a plan of :func:`plan_global` (its maps and stage times).
         vmax: ``(2,)`` the redundant joints' speed limits [rad/s].
         step: the maps' grid step [rad].
+
+    Returns:
+        The value-to-go of every cell of every stage, and each cell's best next cell.
     """
     maps, times = plan.maps, plan.times
     last = maps[-1].S
@@ -305,15 +314,22 @@ def plan_policy(plan: GlobalPlan, vmax: NDArray[np.float64], step: float) -> Pla
     for k in range(len(maps) - 2, -1, -1):
         w = _window(vmax, float(times[k + 1] - times[k]), step)
         here, nxt = maps[k].S, maps[k + 1].S
-        dp_back_step(values[k + 1], here, here > 0, nxt > 0, int(w[0]), int(w[1]), values[k],
-                     ahead[k])  # fmt: skip
+        dp_step(values[k + 1], here, nxt > 0, here > 0, int(w[0]), int(w[1]), values[k],
+                ahead[k])  # fmt: skip
     return PlanPolicy(values, ahead)
 
 
 def rollout(policy: PlanPolicy, k: int, cell: tuple[int, int]) -> NDArray[np.intp] | None:
-    """``(K - k, 2)`` the best cells from ``cell`` of stage k to the last stage, or None.
+    """The best cells from ``cell`` of stage k to the last stage.
 
-    None when the cell has no safe way on (its value is -inf).
+    Args:
+        policy: the value-to-go (:func:`plan_policy`).
+        k: the stage index.
+        cell: ``(a, b)`` grid indices in stage k's map.
+
+    Returns:
+        ``(K - k, 2)`` the cells, ``cell`` first, whose S sum to ``policy.values[k][cell]``;
+        None when the cell has no safe way on (its value is -inf).
     """
     if not np.isfinite(policy.values[k][cell]):
         return None

@@ -93,10 +93,11 @@ class PreviewConfig:
             re-evaluates every ``reevaluate_every`` of its own steps.
         rows: a work budget (0: off): the chart + S rows a period may spend. The
             GAs step in turn while the period's estimated rows (each GA's at its
-            last step, the rest at the last period's) stay within it, at least one
-            a period (:mod:`.budget`); the others keep their last peaks, as with
-            ``rotate``. The climbs, the held joints and the transition checks are
-            never cut, so a period spends more when they alone exceed the budget.
+            last step of the same kind, re-evaluating or not; the rest at the last
+            period's) stay within it, at least one a period (:mod:`.budget`); the
+            others keep their last peaks, as with ``rotate``. The climbs, the held
+            joints and the transition checks are never cut, so a period spends more
+            when they alone exceed the budget, and the estimate can be exceeded.
     """
 
     previews: int = 3
@@ -276,36 +277,64 @@ class MultiPreview(Controller):
         return np.asarray(t + T * np.arange(1, self.previews + 1), dtype=float)
 
     def prepare(self, state: ControlState) -> None:
-        """Converge each GA at its first future time, from a new population."""
+        """Converge each GA at its first future time, restarted from its seed.
+
+        A controller reset for a second run repeats the run of a new one.
+        """
         self._local = [None] * self.previews
         self._peaks = [None] * self.previews
         self._ga_steps = [0] * self.previews
         self._reset_budget()
         for ga, tf in zip(self.gas, self.future_times(state.t), strict=True):
-            ga.solve(self.path.target(float(tf)), fresh=True)
+            ga.restart()
+            ga.solve(self.path.target(float(tf)))
 
     @property
     def period_rows(self) -> PeriodRows:
-        """The last :meth:`reference`'s rows, in the GAs and outside them."""
+        """The last :meth:`reference`'s rows, in the GAs and outside them.
+
+        Measured by :meth:`reference` (a period); :meth:`stages` called alone adds its
+        GA rows to the next measurement.
+        """
         return PeriodRows(self._period_ga_rows, self._other_rows)
 
     def _reset_budget(self) -> None:
         """The work budget's state: the GA first in turn and the last measured rows."""
         self._turn = 0
-        self._ga_rows = [0] * self.previews  # each GA's rows at its last step
+        #: each GA's rows at its last step that did not / did re-evaluate its population
+        self._ga_rows = [[0, 0] for _ in range(self.previews)]
         self._other_rows = 0  # the last period's rows outside the GAs' steps
         self._period_ga_rows = 0
+
+    def _fresh(self, i: int) -> bool:
+        """Whether GA i's next step re-evaluates its population (every ``reevaluate_every``)."""
+        return self._ga_steps[i] % self.config.reevaluate_every == 0
+
+    def ga_estimates(self) -> list[int]:
+        """``(p,)`` each GA's rows at its next step, as its last step of the same kind.
+
+        A step that re-evaluates the population costs a population more; a kind not
+        seen yet takes the other kind's rows.
+        """
+        out = []
+        for i, (plain, fresh) in enumerate(self._ga_rows):
+            same, other = (fresh, plain) if self._fresh(i) else (plain, fresh)
+            out.append(same or other)
+        return out
 
     def _due(self) -> frozenset[int]:
         """The GAs that step this period (all, or in turn under ``rotate`` / ``rows``)."""
         every = frozenset(range(self.previews))
         if not (self.config.rotate or self.config.rows):
             return every
+        turn = self._turn
         if any(peaks is None for peaks in self._peaks):  # the first period: all step
-            self._turn = (self._turn + 1) % self.previews
+            self._turn = (turn + 1) % self.previews
             return every
-        budget = 0 if self.config.rotate else self.config.rows
-        turns = budget_turns(self._turn, self._ga_rows, self._other_rows, budget)
+        if self.config.rotate:  # one GA a period, in turn
+            self._turn = (turn + 1) % self.previews
+            return frozenset({turn})
+        turns = budget_turns(turn, self.ga_estimates(), self._other_rows, self.config.rows)
         self._turn = turns.next_turn
         return frozenset(turns.due)
 
@@ -357,12 +386,13 @@ class MultiPreview(Controller):
         if last is not None and i not in due:
             return last
         # re-evaluate every reevaluate_every of this GA's own steps (= periods unbudgeted)
-        fresh = self._ga_steps[i] % self.config.reevaluate_every == 0
+        fresh = self._fresh(i)
         self._ga_steps[i] += 1
         before = self.field.evaluations
         self._peaks[i] = self.gas[i].step(target, self.config.generations, fresh).peaks
-        self._ga_rows[i] = self.field.evaluations - before
-        self._period_ga_rows += self._ga_rows[i]
+        rows = self.field.evaluations - before
+        self._ga_rows[i][int(fresh)] = rows
+        self._period_ga_rows += rows
         return self._peaks[i] or []
 
     def _move_safe(self, state: ControlState, stages: list[Stage], k: int, a: int, b: int) -> bool:
