@@ -3,7 +3,7 @@
 Each variant (``NAME@table.key=value``) runs in closed loop on pa10-paper after a
 warm-up run; reported: the step's median and p95, its ratio to MultiPreview's
 median, the chart rows per step (the field's work counter over the run, the reset
-included), the mean rows of a period in the GAs' steps and outside them
+included), a period's mean GA steps and rows in the GAs' steps and outside them
 (``MultiPreview.period_rows``, the reset not included) and the run's mean S (which a
 budget may change).
 
@@ -16,7 +16,6 @@ import numpy as np
 
 from _common import arguments, finish, print_table
 from multipreview.preview import ControlOutput, ControlState, MultiPreview
-from multipreview.preview.multi_preview import PeriodRows
 from multipreview.scenario import load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
@@ -31,14 +30,16 @@ VARIANTS = (
 )
 
 
-def recorded(ctrl: MultiPreview) -> list[PeriodRows]:
-    """Each period's rows of ``ctrl`` (in the GAs, outside them), filled as it runs."""
-    periods: list[PeriodRows] = []
+def recorded(ctrl: MultiPreview) -> list[tuple[int, int, int]]:
+    """Each period's GA steps and rows of ``ctrl`` (in the GAs, outside them), as it runs."""
+    periods: list[tuple[int, int, int]] = []
     reference = ctrl.reference
 
     def wrapped(state: ControlState) -> ControlOutput:
+        before = sum(ga.generations for ga in ctrl.gas)
         out = reference(state)
-        periods.append(ctrl.period_rows)
+        steps = (sum(ga.generations for ga in ctrl.gas) - before) // ctrl.config.generations
+        periods.append((steps, *ctrl.period_rows))
         return out
 
     ctrl.reference = wrapped  # type: ignore[method-assign]
@@ -66,11 +67,12 @@ def main() -> None:
     base = median[VARIANTS[0]]
     print_table(
         f"Work budgets on {scen.name} ({duration:g} s at 10 ms, 1 thread, after a warm-up)",
-        ["variant", "median ms", "p95 ms", "ratio", "rows/step", "GA rows", "other rows",
-         "mean S"],
+        ["variant", "median ms", "p95 ms", "ratio", "rows/step", "GA steps", "GA rows",
+         "other rows", "mean S"],
         [
             [n, f"{median[n] * 1e3:.2f}", f"{p95[n] * 1e3:.2f}", f"{median[n] / base:.2f}",
-             f"{rows[n]:.0f}", f"{split[n][0]:.0f}", f"{split[n][1]:.0f}", f"{mean_S[n]:.4f}"]
+             f"{rows[n]:.0f}", f"{split[n][0]:.2f}", f"{split[n][1]:.0f}", f"{split[n][2]:.0f}",
+             f"{mean_S[n]:.4f}"]
             for n in VARIANTS
         ],
     )  # fmt: skip
@@ -81,7 +83,10 @@ def main() -> None:
         "step_p95_s": p95,
         "ratio": {n: median[n] / base for n in VARIANTS},
         "rows_per_step": rows,
-        "period_rows_mean": {n: {"ga": split[n][0], "other": split[n][1]} for n in VARIANTS},
+        "period_mean": {
+            n: dict(zip(("ga_steps", "ga_rows", "other_rows"), split[n], strict=True))
+            for n in VARIANTS
+        },
         "mean_S": mean_S,
     }
     finish(result, args.baseline)
