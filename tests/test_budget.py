@@ -11,6 +11,40 @@ from multipreview.preview import ControlState, MultiPreview
 from multipreview.scenario import load_scenario
 
 
+def _prepared(name: str) -> tuple[MultiPreview, ControlState]:
+    """A controller of planar4 by variant name, prepared at the start state."""
+    scen = load_scenario("planar4")
+    ctrl = scen.controller(name)
+    assert isinstance(ctrl, MultiPreview)
+    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
+    ctrl.prepare(state)
+    return ctrl, state
+
+
+def _spy_steps(ctrl: MultiPreview) -> list[list[tuple[bool, int]]]:
+    """From now on, each GA's steps as ``(re-evaluated, rows)``, in order."""
+    calls: list[list[tuple[bool, int]]] = [[] for _ in ctrl.gas]
+    for i, ga in enumerate(ctrl.gas):
+
+        def spy(target, generations=1, reevaluate=True, _i=i, _step=ga.step):
+            before = ctrl.field.evaluations
+            out = _step(target, generations, reevaluate)
+            calls[_i].append((reevaluate, ctrl.field.evaluations - before))
+            return out
+
+        ga.step = spy  # type: ignore[method-assign]
+    return calls
+
+
+def _stage_calls(name: str, periods: int) -> list[list[tuple[bool, int]]]:
+    """Each GA's steps (:func:`_spy_steps`) over ``periods`` periods of ``stages``."""
+    ctrl, state = _prepared(name)
+    calls = _spy_steps(ctrl)
+    for n in range(periods):
+        ctrl.stages(ControlState(0.01 * n, state.conf))
+    return calls
+
+
 def test_rotate_steps_one_ga_a_period_and_keeps_the_others_peaks():
     scen = load_scenario("planar4")
     ctrl = scen.controller("MultiPreview@preview.rotate=true")
@@ -72,23 +106,9 @@ def test_hill_cache_reuses_verdicts_while_the_genes_stay_and_forgets_them_after(
 
 def test_rotate_re_evaluates_each_ga_every_reevaluate_every_of_its_own_steps():
     """p = 2 and reevaluate_every = 2 share a factor: counted in periods, GA 1 never would."""
-    scen = load_scenario("planar4")
     name = "MultiPreview@preview.rotate=true@preview.previews=2@preview.reevaluate_every=2"
-    ctrl = scen.controller(name)
-    assert isinstance(ctrl, MultiPreview)
-    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
-    ctrl.prepare(state)
-    flags: list[list[bool]] = [[], []]
-    for i, ga in enumerate(ctrl.gas):
-        step = ga.step
-
-        def spy(target, generations=1, reevaluate=True, _i=i, _step=step):
-            flags[_i].append(reevaluate)
-            return _step(target, generations, reevaluate)
-
-        ga.step = spy  # type: ignore[method-assign]
-    for n in range(12):
-        ctrl.stages(ControlState(0.01 * n, state.conf))
+    calls = _stage_calls(name, 12)
+    flags = [[f for f, _ in c] for c in calls]
     assert flags[0] == [True, False] * 3  # steps at periods 0, 2, ..., 10
     assert flags[1] == [True] + [False, True] * 3  # at 0 (no peaks yet), then 1, 3, ..., 11
 
@@ -156,21 +176,8 @@ def test_a_row_budget_steps_as_many_gas_as_its_estimate_fits():
     """The GAs stepped each period, against an estimate kept here from each GA's calls."""
     from multipreview.preview.budget import budget_turns
 
-    scen = load_scenario("planar4")
-    ctrl = scen.controller("MultiPreview@preview.rows=450@preview.reevaluate_every=4")
-    assert isinstance(ctrl, MultiPreview)
-    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
-    ctrl.prepare(state)
-    calls: list[list[tuple[bool, int]]] = [[], [], []]  # (re-evaluated, rows) of each step
-    for i, ga in enumerate(ctrl.gas):
-
-        def spy(target, generations=1, reevaluate=True, _i=i, _step=ga.step):
-            before = ctrl.field.evaluations
-            out = _step(target, generations, reevaluate)
-            calls[_i].append((reevaluate, ctrl.field.evaluations - before))
-            return out
-
-        ga.step = spy  # type: ignore[method-assign]
+    ctrl, state = _prepared("MultiPreview@preview.rows=450@preview.reevaluate_every=4")
+    calls = _spy_steps(ctrl)
     ctrl.reference(state)  # period 0: every GA steps, and the turn moves on by one
     turn, counts, kinds = 1, [], set()
     for n in range(1, 40):
@@ -228,20 +235,6 @@ def test_a_reset_repeats_the_run_of_a_new_controller():
 
 def test_rotate_steps_one_ga_a_period_even_when_steps_cost_no_rows():
     """With no generations and no re-evaluation a GA's step solves nothing: still one a period."""
-    scen = load_scenario("planar4")
     name = "MultiPreview@preview.rotate=true@preview.generations=0@preview.reevaluate_every=1000"
-    ctrl = scen.controller(name)
-    assert isinstance(ctrl, MultiPreview)
-    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
-    ctrl.prepare(state)
-    steps = [0, 0, 0]
-    for i, ga in enumerate(ctrl.gas):
-
-        def spy(target, generations=1, reevaluate=True, _i=i, _step=ga.step):
-            steps[_i] += 1
-            return _step(target, generations, reevaluate)
-
-        ga.step = spy  # type: ignore[method-assign]
-    for n in range(7):
-        ctrl.stages(ControlState(0.01 * n, state.conf))
-    assert steps == [3, 3, 3]  # period 0 all three, then 0, 1, 2, 0, 1, 2 in turn
+    calls = _stage_calls(name, 7)
+    assert [len(c) for c in calls] == [3, 3, 3]  # period 0 all three, then 0, 1, 2, 0, 1, 2
