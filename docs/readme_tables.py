@@ -142,7 +142,7 @@ def fractional_durations(sweep: Path) -> tuple[int, int]:
 
 def deadend_table(rows: list[dict[str, str]]) -> str:
     """The dead-end suite's runs: per scene and controller, completed / end / mean S (full)."""
-    names = ["NoPreview", "SinglePreview", "MultiPreview", "GlobalReference"]
+    names = ["NoPreview", "SinglePreview", "MultiPreview", "GlobalReference", REPLAN]
     by = {(r["scenario"], r["controller"]): r for r in rows}
     scenes = sorted({r["scenario"] for r in rows})
     out = ["| scene | label | " + " | ".join(names) + " |", "|---" * (len(names) + 2) + "|"]
