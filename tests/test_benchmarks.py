@@ -143,3 +143,20 @@ def test_global_gap_takes_the_scenes_where_the_global_reference_is_furthest_belo
     worst = worst_scenes(suite, 3)
     assert [g for _, _, g in worst] == gaps[:3] and gaps[0] < 0
     assert all(path.exists() and path.stem == name for name, path, _ in worst)
+
+
+def test_seed_spread_compares_two_sweeps_of_the_same_scenes():
+    docs = BENCH.parent / "docs"
+    out = subprocess.run(
+        [sys.executable, str(BENCH / "seed_spread.py"), "docs/suite-full", "docs/suite-seed1"],
+        capture_output=True, text=True, check=True, timeout=600, cwd=BENCH.parent,
+    )  # fmt: skip
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert set(result["controllers"]) == {"MultiPreview", "SinglePreview"}  # seed 1's two
+    multi = result["controllers"]["MultiPreview"]
+    assert multi["scenes"] == 101 and sum(multi["higher_same_lower"]) == 101
+    sys.path.insert(0, str(BENCH))
+    from seed_spread import by_controller, compare
+
+    same = compare(*[by_controller(docs / "suite-seed1")["MultiPreview"]] * 2)
+    assert same["difference"] == 0.0 and same["higher_same_lower"] == [0, 101, 0]
