@@ -160,3 +160,10 @@ def test_seed_spread_compares_two_sweeps_of_the_same_scenes():
 
     same = compare(*[by_controller(docs / "suite-seed1")["MultiPreview"]] * 2)
     assert same["difference"] == 0.0 and same["higher_same_lower"] == [0, 101, 0]
+
+
+def test_evaluator_profile_runs():
+    result = _run("profile_evaluator.py")
+    assert result["bench"] == "profile_evaluator"
+    parts = result["us_per_row"]
+    assert len(parts) == 5 and all(v > 0 for v in parts.values())
