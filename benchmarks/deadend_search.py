@@ -175,7 +175,7 @@ class Structure:
 
 def q0_cell(m: AMSIPMap, q0: NDArray[np.float64], red: NDArray[np.intp]) -> tuple[int, int]:
     """The grid cell of q(0)'s redundant joints."""
-    return int(np.argmin(np.abs(m.q1 - q0[red[0]]))), int(np.argmin(np.abs(m.q2 - q0[red[1]])))
+    return m.cell(q0[red])
 
 
 def structure(

@@ -49,7 +49,6 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     tr = passing[0]
     print(f"t_sw {tr.t_sw} s, t_c {tr.t_c} s")
-    q1, q2 = an.maps[0].q1, an.maps[0].q2
     for name in CONTROLLERS:
         f = args.runs / f"{name}.npz"
         if not f.is_file():
@@ -61,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
             if tk > t[-1] + 1e-9:
                 break
             i = int(np.argmin(np.abs(t - tk)))
-            a, b = int(np.argmin(np.abs(q1 - q[i, 0]))), int(np.argmin(np.abs(q2 - q[i, 1])))
+            a, b = an.maps[0].cell(q[i])  # every stage map has the same grid
             side = int(tr.sides[k][a, b])
             row.append("-AB"[side] if side else ("." if an.maps[k].S[a, b] > 0 else "x"))
         print(f"{name:16s} {''.join(row)}")

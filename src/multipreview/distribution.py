@@ -89,6 +89,10 @@ class AMSIPMap(NamedTuple):
         a, b = np.unravel_index(int(np.argmax(S)), S.shape)
         return float(S[a, b]), np.array([self.q1[a], self.q2[b]])
 
+    def cell(self, z: NDArray[np.float64]) -> tuple[int, int]:
+        """The grid cell ``(a, b)`` nearest the redundant values ``z (2,)`` [rad]."""
+        return int(np.argmin(np.abs(self.q1 - z[0]))), int(np.argmin(np.abs(self.q2 - z[1])))
+
     def cause_counts(self) -> dict[str, int]:
         """Number of cells per cause, by name (:data:`CAUSE_NAMES`)."""
         return {name: int(np.count_nonzero(self.cause == k)) for k, name in enumerate(CAUSE_NAMES)}

@@ -101,7 +101,7 @@ class LinePath(HandPath):
 
     def table(self) -> PathTable:
         """One line at the path's velocity (``velocity_line``)."""
-        return _table(True, self, 0.0, np.zeros(1), [], self.rotation)
+        return _table(True, self, self.velocity, 0.0, np.zeros(1), [])
 
 
 class FunctionPath(HandPath):
@@ -331,16 +331,16 @@ class SegmentPath(HandPath):
         """The segments as arrays; None if a segment turns the hand."""
         if any(w.any() for _, w in self._turns):
             return None
-        return _table(False, self, self.speed, self._bounds, self.segments, self.rotation)
+        return _table(False, self, np.zeros(3), self.speed, self._bounds, self.segments)
 
 
 def _table(
     velocity_line: bool,
-    path: HandPath,
+    path: LinePath | SegmentPath,
+    velocity: NDArray[np.float64],
     speed: float,
     bounds: NDArray[np.float64],
     segments: Sequence[Segment],
-    rotation: NDArray[np.float64],
 ) -> PathTable:
     """A :class:`PathTable`: a line's start and step, an arc's centre, radius and cross."""
     lines = [s.kind == "line" for s in segments]
@@ -350,7 +350,6 @@ def _table(
         for s, line in zip(segments, lines, strict=True)
     ]
     start = np.asarray(path.position(0.0), dtype=float)
-    velocity = getattr(path, "velocity", np.zeros(3))
 
     def rows(x: list[NDArray[np.float64]]) -> NDArray[np.float64]:
         return np.ascontiguousarray(np.reshape(x, (-1, 3)), dtype=float)
@@ -362,7 +361,7 @@ def _table(
         rows(origin), rows(delta),
         rows([np.cross(s.axis, d) for s, d in zip(segments, delta, strict=True)]),
         np.array([s.angle for s in segments], dtype=float),
-        np.ascontiguousarray(rotation, dtype=float),
+        np.ascontiguousarray(path.rotation, dtype=float),
     )  # fmt: skip
 
 

@@ -397,15 +397,13 @@ class GeneticAlgorithm:
         target: HandTarget,
         max_generations: int = 200,
         patience: int = 20,
-        fresh: bool = False,
     ) -> GAResult:
         """Evolve at a fixed target until the best S stalls for ``patience`` generations.
 
-        The peaks returned are polished to local optima (:meth:`peaks`). With
-        ``fresh`` the living population is dropped first (a new random one).
+        The peaks returned are polished to local optima (:meth:`peaks`). It goes on
+        from the living population, if any (:meth:`restart` drops it and the seed's
+        stream starts again).
         """
-        if fresh:
-            self.population = None
         self.step(target, 0)
         assert self.population is not None
         best, stale = float(np.max(self.population.S)), 0

@@ -11,8 +11,8 @@ generations and hill-valley tests; a step that re-evaluates the population costs
 population more) and the rows of the rest of the last period. It is an estimate: a
 period can spend more than the budget.
 
-A budget below every GA's rows steps one GA a period in turn, as ``preview.rotate``
-does; with no budget every GA steps every period.
+``preview.rotate`` is a budget of ``-inf``: one GA a period in turn, whatever the
+estimates; with no budget every GA steps every period.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def budget_turns(turn: int, ga_rows: Sequence[int], other_rows: int, budget: flo
         turn: the GA first in turn (``0 <= turn < p``).
         ga_rows: ``(p,)`` each GA's estimated rows at its next step.
         other_rows: the rows the last period spent outside the GAs' steps.
-        budget: rows a period may spend (``inf``: every GA steps; 0: one GA).
+        budget: rows a period may spend (``inf``: every GA steps; ``-inf``: one GA).
 
     Returns:
         The GAs in turn order from ``turn``, while ``other_rows`` plus their rows

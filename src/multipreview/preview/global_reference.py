@@ -167,8 +167,7 @@ class PlanInfeasible(MultipreviewError):
 
 def _start_values(m0: AMSIPMap, z0: NDArray[np.float64]) -> NDArray[np.float64]:
     """Stage 0: only the arm's own cell, valued at its S (-inf elsewhere)."""
-    a0 = int(np.argmin(np.abs(m0.q1 - z0[0])))
-    b0 = int(np.argmin(np.abs(m0.q2 - z0[1])))
+    a0, b0 = m0.cell(z0)
     V = np.full(m0.S.shape, -np.inf)
     if m0.S[a0, b0] > 0:
         V[a0, b0] = m0.S[a0, b0]
@@ -401,9 +400,7 @@ class GlobalReference(Controller):
         if k <= self._stage or k >= len(plan.times) - 1:
             return
         self._stage = k
-        z = np.asarray(state.conf.q)[self.field.redundant_index]
-        m = plan.maps[k]
-        cell = (int(np.argmin(np.abs(m.q1 - z[0]))), int(np.argmin(np.abs(m.q2 - z[1]))))
+        cell = plan.maps[k].cell(np.asarray(state.conf.q)[self.field.redundant_index])
         ahead = rollout(policy, k, cell)
         if ahead is None:
             return

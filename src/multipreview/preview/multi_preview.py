@@ -19,6 +19,7 @@ Each control period:
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -331,10 +332,8 @@ class MultiPreview(Controller):
         if any(peaks is None for peaks in self._peaks):  # the first period: all step
             self._turn = (turn + 1) % self.previews
             return every
-        if self.config.rotate:  # one GA a period, in turn
-            self._turn = (turn + 1) % self.previews
-            return frozenset({turn})
-        turns = budget_turns(turn, self.ga_estimates(), self._other_rows, self.config.rows)
+        budget = -math.inf if self.config.rotate else self.config.rows  # rotate: one GA
+        turns = budget_turns(turn, self.ga_estimates(), self._other_rows, budget)
         self._turn = turns.next_turn
         return frozenset(turns.due)
 
