@@ -9,7 +9,9 @@ an inverse-kinematics branch the maps do not hold, which the plan cannot choose.
 printed: the sum of S at the stage times of the plan, of GlobalReference's run (the arm
 tracking the plan; 0 after a stop) and of MultiPreview's run.
 
-Usage: ``python benchmarks/global_gap.py [--results docs/suite-full] [--worst 4]``
+Usage: ``python benchmarks/global_gap.py [--results docs/suite-full] [--worst 4]``;
+``--list A,B`` only lists, from the sweep's data, the two controllers' means and the
+``--worst`` scenes at each end of A's mean S (full) minus B's (no run).
 """
 
 from __future__ import annotations
@@ -30,17 +32,20 @@ from multipreview.suite.report import results_with_labels
 OFF_BRANCH = 0.2
 
 
-def worst_scenes(results: Path, worst: int) -> list[tuple[str, Path, float]]:
-    """The ``worst`` feasible scenes by GlobalReference's minus MultiPreview's mean S (full).
+def scene_gaps(
+    results: Path, first: str = "GlobalReference", second: str = "MultiPreview"
+) -> list[tuple[str, Path, float]]:
+    """Every feasible scene's mean S (full) of ``first`` minus ``second``'s, smallest first.
 
     Run from the folder the sweep ran in (``sweep.json``'s paths are relative to it).
 
     Args:
         results: the sweep's folder (``results.csv``, ``sweep.json``).
-        worst: how many scenes.
+        first: a controller of the sweep.
+        second: another.
 
     Returns:
-        ``(name, scenario file, difference)`` of each, the most negative first.
+        ``(name, scenario file, difference)`` of each scene both ran.
     """
     rows = results_with_labels(results)  # the labels stored now
     mean = {(r["scenario"], r["controller"]): float(r["mean_S_full"]) for r in rows}
@@ -48,11 +53,36 @@ def worst_scenes(results: Path, worst: int) -> list[tuple[str, Path, float]]:
     files = json.loads((results / "sweep.json").read_text())["scenarios"]
     by_name = {Path(f).stem: Path(f) for f in files}
     gaps = [
-        (s, by_name[s], mean[(s, "GlobalReference")] - mean[(s, "MultiPreview")])
+        (s, by_name[s], mean[(s, first)] - mean[(s, second)])
         for s in sorted(feasible)
-        if (s, "GlobalReference") in mean and (s, "MultiPreview") in mean
+        if (s, first) in mean and (s, second) in mean
     ]
-    return sorted(gaps, key=lambda g: g[2])[:worst]
+    return sorted(gaps, key=lambda g: g[2])
+
+
+def worst_scenes(results: Path, worst: int) -> list[tuple[str, Path, float]]:
+    """The ``worst`` scenes of :func:`scene_gaps` (GlobalReference below MultiPreview)."""
+    return scene_gaps(results)[:worst]
+
+
+def list_pair(results: Path, pair: str, count: int) -> None:
+    """``--list A,B``: the two means and the ``count`` scenes at each end of A - B."""
+    first, second = pair.split(",")
+    gaps = scene_gaps(results, first, second)
+    d = np.array([g for _, _, g in gaps])
+    rows = results_with_labels(results)
+    scenes = {s for s, _, _ in gaps}
+    means = {c: float(np.mean([float(r["mean_S_full"]) for r in rows
+                               if r["controller"] == c and r["scenario"] in scenes]))
+             for c in (first, second)}  # fmt: skip
+    print(f"{first} - {second} on {len(gaps)} scenes: means {means[first]:.6f} and "
+          f"{means[second]:.6f}; higher {int((d > 0).sum())}, equal {int((d == 0).sum())}, "
+          f"lower {int((d < 0).sum())}, median {np.median(d):+.5f}")  # fmt: skip
+    ends = gaps[:count] + gaps[-count:]
+    print_table("The scenes at both ends", ["scene", "difference"],
+                [[s, f"{g:+.4f}"] for s, _, g in ends])  # fmt: skip
+    emit({"bench": "global_gap", "pair": [first, second], "means": means,
+          "median": float(np.median(d)), "ends": {s: g for s, _, g in ends}})  # fmt: skip
 
 
 def stage_rows(path: Path) -> tuple[list[list[str]], dict[str, float | None]]:
@@ -71,7 +101,7 @@ def stage_rows(path: Path) -> tuple[list[list[str]], dict[str, float | None]]:
     for k, t in enumerate(plan.times):
         i = min(int(np.searchsorted(run.t, t - 1e-9)), run.t.size - 1)
         q, m = run.q[i], plan.maps[k]
-        a, b = np.argmin(np.abs(m.q1 - q[red[0]])), np.argmin(np.abs(m.q2 - q[red[1]]))
+        a, b = m.cell(q[red])
         apart = float(np.abs(m.Q[a, b] - q).max()) if np.isfinite(m.S[a, b]) else np.inf
         if apart > OFF_BRANCH and off_at is None:
             off_at = float(t)
@@ -93,7 +123,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--results", type=Path, default=Path("docs/suite-full"))
     parser.add_argument("--worst", type=int, default=4)
+    parser.add_argument("--list", metavar="A,B", help="only list the mean S (full) gaps A - B")
     args = parser.parse_args()
+    if args.list:
+        list_pair(args.results, args.list, args.worst)
+        return
     table, result = [], {}
     for name, path, gap in worst_scenes(args.results, args.worst):
         rows, summary = stage_rows(path)

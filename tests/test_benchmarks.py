@@ -167,3 +167,21 @@ def test_evaluator_profile_runs():
     assert result["bench"] == "profile_evaluator"
     parts = result["us_per_row"]
     assert len(parts) == 5 and all(v > 0 for v in parts.values())
+
+
+def test_global_gap_lists_a_pair_of_controllers_from_the_sweep():
+    out = subprocess.run(
+        [sys.executable, str(BENCH / "global_gap.py"), "--list",
+         "GlobalReference@global.replan=true,GlobalReference", "--worst", "2"],
+        capture_output=True, text=True, check=True, timeout=600, cwd=BENCH.parent,
+    )  # fmt: skip
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert result["pair"] == ["GlobalReference@global.replan=true", "GlobalReference"]
+    ends = list(result["ends"].values())
+    assert len(ends) == 4 and ends == sorted(ends) and ends[0] < 0 < ends[-1]
+    same = subprocess.run(
+        [sys.executable, str(BENCH / "global_gap.py"), "--list",
+         "GlobalReference,GlobalReference", "--worst", "1"],
+        capture_output=True, text=True, check=True, timeout=600, cwd=BENCH.parent,
+    )  # fmt: skip
+    assert json.loads(same.stdout.strip().splitlines()[-1])["median"] == 0.0
