@@ -26,7 +26,7 @@ import numpy as np
 
 from _common import arguments, finish, print_table, time_call
 from multipreview.preview.transition import TransitionCheck
-from multipreview.scenario import load_scenario
+from multipreview.scenario import Scenario, load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -35,9 +35,8 @@ BUILDS = ("whole", "rounds", "python")
 Move = tuple[np.ndarray, float, np.ndarray, float]
 
 
-def recorded_moves(name: str, duration: float) -> tuple[Any, list[Move]]:
+def recorded_moves(scen: Scenario, duration: float) -> tuple[Any, list[Move]]:
     """A MultiPreview controller after a short run, and the moves its check received."""
-    scen = load_scenario(name)
     ctrl = scen.controller("MultiPreview")
     moves: list[Move] = []
     check = ctrl.transitions.check
@@ -64,7 +63,7 @@ def builds(ctrl: Any) -> dict[str, TransitionCheck]:
 
 def measure(name: str, duration: float, min_time: float) -> dict[str, Any]:
     """Per-move times [s] of each build over the scene's recorded moves."""
-    ctrl, moves = recorded_moves(name, duration)
+    ctrl, moves = recorded_moves(load_scenario(name), duration)
     checks = builds(ctrl)
     verdicts = {k: [c.check(*m).safe for m in moves] for k, c in checks.items()}
     assert len({tuple(v) for v in verdicts.values()}) == 1, f"{name}: the builds disagree"

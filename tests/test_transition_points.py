@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from bench_transition import recorded_moves
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import make_evaluator
 from multipreview.field import ChartField
@@ -23,24 +24,6 @@ from multipreview.kernels.amsip import amsip_scratch
 from multipreview.preview.compiled import CompiledPoints
 from multipreview.preview.transition import TransitionCheck, TransitionConfig
 from multipreview.scenario import load_scenario
-from multipreview.simulation import SimulationConfig, simulate
-
-
-def _recorded_moves(scen, duration=0.2):
-    """The moves the controller's own check received in a short closed-loop run."""
-    ctrl = scen.controller("MultiPreview")
-    moves, check = [], TransitionCheck.check
-
-    def record(self, q_a, t_a, q_b, t_b):
-        moves.append((q_a.copy(), t_a, q_b.copy(), t_b))
-        return check(self, q_a, t_a, q_b, t_b)
-
-    TransitionCheck.check = record  # type: ignore[method-assign]
-    try:
-        simulate(scen, ctrl, SimulationConfig(duration=duration))
-    finally:
-        TransitionCheck.check = check  # type: ignore[method-assign]
-    return ctrl, moves
 
 
 def _far_moves(scen, ctrl, rng, count=12):
@@ -64,7 +47,7 @@ def checks(request):
     """
     name = request.param
     scen = load_scenario(f"suites/generated/panda/{name}.toml" if "-s0-" in name else name)
-    ctrl, moves = _recorded_moves(scen)
+    ctrl, moves = recorded_moves(scen, 0.2)  # the moves its own check received
     moves += _far_moves(scen, ctrl, np.random.default_rng(0))
     field, path_, K_v = ctrl._field, ctrl.path, ctrl.gains.K_v
     fast = TransitionCheck(field, path_, K_v, ctrl.transitions.config)
