@@ -17,8 +17,8 @@ step is the step time of the periods where the previewer did not run, and the
 previewer's rate is ``1 / (delay * period)`` (measured: ``1 / median`` of its runs).
 The control step is the compiled law (``split``) and, for the A/B, the Python law
 (``split_python_law``); each also timed back to back on the run's states (the law
-alone, caches warm, as on a core of its own), and the compiled law's call without
-the path's feed-forward (``law_call_back_to_back_median_s``).
+alone, caches warm, as on a core of its own), and the compiled law's kernel call
+alone (``law_call_back_to_back_median_s``: the path's feed-forward is in it).
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from _common import arguments, finish, print_table
+from multipreview.kernels.control import control_step
 from multipreview.kinematics import Configuration
 from multipreview.peers import missing_peers, peer_controllers
 from multipreview.preview import CONTROLLERS, ControlState, SplitPreview
@@ -107,18 +108,21 @@ def back_to_back(scen: Scenario, ctrl: SplitPreview, run: Any) -> float:
 
 
 def law_alone(scen: Scenario, ctrl: SplitPreview, run: Any) -> float | None:
-    """Median time [s] of the compiled law's call alone on the run's states, back to back.
+    """Median time [s] of the compiled law's kernel call alone on the run's states, back to back.
 
-    The path's feed-forward is computed before the clock starts: the rest of
-    :func:`back_to_back`'s time is the Python around the call. None: the Python law.
+    :func:`~multipreview.kernels.control.control_step` with the law's handle, its
+    outputs allocated before the clock starts: the rest of :func:`back_to_back`'s
+    time is the Python around the call. None: the Python law, or a path without a
+    kernel table.
     """
-    if ctrl.law is None:
+    if ctrl.law is None or ctrl.law.handle is None:
         return None
     period, times = scen.simulation.period, []
+    n = scen.robot.nq
+    task, null = np.empty(n), np.empty(n)
     for t, q, q_ref in zip(run.t, run.q, run.q_ref, strict=True):
-        p_d, R_d, linear = ctrl.feed_forward(float(t), period)
         t0 = time.perf_counter()
-        ctrl.law.velocities(q, q_ref, (p_d, R_d), linear)
+        control_step(q, q_ref, float(t), period, ctrl.law.handle, task, null)
         times.append(time.perf_counter() - t0)
     return float(np.median(times))
 

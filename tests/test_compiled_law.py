@@ -297,3 +297,33 @@ def test_the_compiled_law_refuses_a_pair_left_to_coal(tmp_path):
     field = ChartField(scen.chart(), make_evaluator(scen.robot, scen.task, scene, "fast"))
     with pytest.raises(MultipreviewError, match="against obstacle 'part' is left to Coal"):
         CompiledLaw(field, scen.controller("NoPreview").gains)
+
+
+@pytest.mark.parametrize(
+    "scene", ["pa10-paper", str(ROOT / "suites" / "generated" / "pa10" / "pa10-s0-008.toml")]
+)
+def test_the_step_with_the_feed_forward_in_the_kernel_is_the_two_calls_to_the_bit(scene):
+    """``CompiledLaw.step`` (the path's secant in the kernel) against ``feed_forward`` in
+    Python and ``velocities``: a line path, and segments with an arc; at the ends of the
+    path too (held there)."""
+    scen = load_scenario(scene)
+    ctrl = scen.controller("NoPreview")
+    law = CompiledLaw(ctrl.field, ctrl.gains, scen.path.table())
+    rng, T, compared = np.random.default_rng(11), scen.path.duration, 0
+    for q, q_ref, t in _states(scen, ctrl, rng, 60):
+        for tt in (t, 0.0, T - 0.004, T):
+            p_d, R_d, linear = ctrl.feed_forward(tt, 0.01)
+            want = law.velocities(q, q_ref, (p_d, R_d), linear)
+            got = law.step(q, q_ref, tt, 0.01)
+            assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True)), (q, tt)
+            compared += 1
+    assert compared >= 40
+
+
+def test_the_step_needs_the_paths_table():
+    scen = load_scenario("planar4")
+    ctrl = scen.controller("NoPreview")
+    law = CompiledLaw(ctrl.field, ctrl.gains)
+    q = scen.initial_configuration
+    with pytest.raises(MultipreviewError, match="needs the path's kernel table"):
+        law.step(q, q, 0.0, 0.01)

@@ -17,13 +17,15 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.experimental import structref
 from numpy.typing import NDArray
 
 from multipreview.kernels.amsip import RANK_RTOL
 from multipreview.kernels.chart import chart_scratch, task_residual
 from multipreview.kernels.distance import distance_scratch, link_distances, some_link_distances
 from multipreview.kernels.kinematics import chain_frames, frames_scratch, jacobian_column
+from multipreview.kernels.path import path_point
 
 #: Status bits of :func:`control_law` (= ``multipreview.preview.compiled.LawStatus``).
 LAW_OK, LAW_TASK, LAW_SPEED, LAW_POTENTIAL, LAW_LIMIT, LAW_OVERFLOW = 0, 1, 2, 4, 8, 16
@@ -503,3 +505,61 @@ def control_law(q, q_ref, linear, p_d, R_d, prob, dq_task, dq_null):
     v[prob.red] = vz
     dq_null[:] = P @ v
     return status
+
+
+@structref.register
+class LawHandleType(types.StructRef):
+    """numba's type of a :class:`LawHandle` (its fields' types, as given)."""
+
+    def preprocess_fields(self, fields):
+        """The fields' types without literals (one type for every handle of a robot)."""
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class LawHandle(structref.StructRefProxy):
+    """A :class:`LawProblem` and a path's table behind one pointer (:func:`law_handle`).
+
+    The path's is a :class:`~multipreview.kernels.path.PathTable`.
+
+    A call of :func:`control_step` unboxes this one argument, where the two tuples
+    are 40 fields unboxed at each call (5 us of a 30 us law on pa10-paper; a
+    structref, unlike a jitclass, lets the kernels that take it be cached).
+    """
+
+
+structref.define_proxy(LawHandle, LawHandleType, ["problem", "path"])
+
+
+@njit(cache=True)
+def law_handle(problem, path):
+    """The :class:`LawHandle` of ``problem`` and ``path``.
+
+    Built in a cached kernel: the proxy's own constructor compiles at each start.
+    """
+    return LawHandle(problem, path)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def control_step(q, q_ref, t, dt, handle, dq_task, dq_null):
+    """:func:`control_law` with the path's feed-forward taken here; returns the status bits.
+
+    The hand target is the path's at ``t`` [s] and ``dr_d`` its secant over the period
+    ``dt > 0`` [s], ``(r_d(t + dt) - r_d(t)) / dt``, as ``Controller.feed_forward``
+    computes them (:func:`~multipreview.kernels.path.path_point` is the path's
+    ``position`` to the bit); the orientation is the table's (a constant one).
+
+    Args:
+        q: ``(n,)`` the configuration [rad].
+        q_ref: ``(n,)`` the null-space term's reference [rad].
+        t: the time now [s].
+        dt: the control period [s].
+        handle: the :class:`LawHandle` of the law's problem and the hand path's table.
+        dq_task: ``(n,)`` out: the hand part [rad/s].
+        dq_null: ``(n,)`` out: the null-space part [rad/s].
+    """
+    path = handle.path
+    p_d, ahead = np.empty(3), np.empty(3)
+    path_point(path, t, p_d)
+    path_point(path, t + dt, ahead)
+    linear = (ahead - p_d) / dt
+    return control_law(q, q_ref, linear, p_d, path.rotation, handle.problem, dq_task, dq_null)

@@ -205,15 +205,20 @@ class CompiledLaw:
 
     Attributes:
         problem: the kernel's fixed inputs (:class:`~multipreview.kernels.control.LawProblem`).
+        path: the hand path's kernel table, or None.
+        handle: the problem and the path behind one pointer
+            (:class:`~multipreview.kernels.control.LawHandle`; None without a path).
     """
 
-    def __init__(self, field: ChartField, gains: Gains) -> None:
+    def __init__(self, field: ChartField, gains: Gains, path: PathTable | None = None) -> None:
         """The kernel's inputs: the field's chart problem's, the evaluator's, and the gains.
 
         Args:
             field: the chart field (robot, task, redundant joints); its evaluator must
                 be the fast one with every link-obstacle pair in closed form.
             gains: the control law's gains.
+            path: the hand path's kernel table, for :meth:`step` (None: the path has
+                none, :meth:`step` is not available).
 
         Raises:
             MultipreviewError: the evaluator is not ``fast``, or leaves pairs to Coal.
@@ -230,6 +235,8 @@ class CompiledLaw:
             K_p=gains.K_p, K_v=gains.K_v, K_s=gains.K_s, phi_m=gains.barrier_potential(),
             h=gains.h, K_l=gains.K_l, limit_margin=gains.limit_margin,
         )  # fmt: skip
+        self.path = path
+        self.handle = None if path is None else K.law_handle(self.problem, path)
 
     def velocities(
         self,
@@ -266,6 +273,43 @@ class CompiledLaw:
         )
         if status:
             raise _law_error(LawStatus(status), where, dq_task)
+        return dq_task, dq_null
+
+    def step(
+        self,
+        q: NDArray[np.float64],
+        q_ref: NDArray[np.float64],
+        t: float,
+        dt: float,
+        name: str = "CompiledLaw",
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`velocities` with the path's feed-forward in the same kernel call.
+
+        The hand target at ``t`` [s] and the secant over the period ``dt`` [s], as
+        ``Controller.feed_forward`` gives them, bit for bit
+        (:func:`~multipreview.kernels.control.control_step`).
+
+        Args:
+            q: ``(nq,)`` the configuration [rad] (float64, contiguous).
+            q_ref: ``(nq,)`` the reference [rad] (float64, contiguous).
+            t: the time now [s].
+            dt: the period [s], > 0.
+            name: the controller's name, for the messages.
+
+        Raises:
+            MultipreviewError: the law was built without a path table.
+            ShapeError: as :meth:`velocities`.
+        """
+        if self.handle is None:
+            raise MultipreviewError(
+                "CompiledLaw.step needs the path's kernel table (a line or segment path "
+                "with a constant orientation); use velocities() with the feed-forward"
+            )
+        n = q.size
+        dq_task, dq_null = np.empty(n), np.empty(n)
+        status = K.control_step(q, q_ref, float(t), float(dt), self.handle, dq_task, dq_null)
+        if status:
+            raise _law_error(LawStatus(status), (name, t), dq_task)
         return dq_task, dq_null
 
 

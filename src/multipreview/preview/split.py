@@ -114,7 +114,7 @@ class SplitPreview(Controller):
     ) -> SplitPreview:
         """A :class:`MultiPreview` from the same settings, split by ``[controller.split]``."""
         config = settings.options.get("split") or SplitConfig()
-        law = CompiledLaw(field, settings.gains) if config.law == "compiled" else None
+        law = CompiledLaw(field, settings.gains, path.table()) if config.law == "compiled" else None
         return cls(MultiPreview.from_settings(path, field, settings), config, law)
 
     def velocities(
@@ -123,8 +123,23 @@ class SplitPreview(Controller):
         """The control step's law: the compiled one if given, else the base class's."""
         if self.law is None:
             return super().velocities(state, q_ref, dt)
-        p_d, R_d, linear = self.feed_forward(state.t, dt)
-        return self.law.velocities(state.conf.q, q_ref, (p_d, R_d), linear, (self.name, state.t))
+        return self.compiled_velocities(state.conf.q, q_ref, state.t, dt)
+
+    def compiled_velocities(
+        self, q: NDArray[np.float64], q_ref: NDArray[np.float64], t: float, dt: float | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(dq_task, dq_null)`` [rad/s] of the compiled law at ``(q, t)`` towards ``q_ref``.
+
+        One kernel call with the path's feed-forward in it where the path has a kernel
+        table and the period ``dt`` [s] is known; else the feed-forward in Python
+        (:meth:`feed_forward`: the tangent when ``dt`` is None), then the law's call.
+        The two give the same velocities bit for bit.
+        """
+        assert self.law is not None
+        if dt is not None and self.law.path is not None:
+            return self.law.step(q, q_ref, t, dt, self.name)
+        p_d, R_d, linear = self.feed_forward(t, dt)
+        return self.law.velocities(q, q_ref, (p_d, R_d), linear, (self.name, t))
 
     def prepare(self, state: ControlState) -> None:
         """Converge the previewer and publish its first answer (as if run before t0)."""

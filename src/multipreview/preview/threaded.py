@@ -137,11 +137,7 @@ class ThreadedSplit:
         pub = self.publications[-1]
         if pub.stop:
             return np.zeros(q.size), pub
-        p_d, R_d, linear = self.split.feed_forward(t, dt)
-        assert self.split.law is not None
-        task, null = self.split.law.velocities(
-            q, pub.q_ref, (p_d, R_d), linear, ("ThreadedSplit", t)
-        )
+        task, null = self.split.compiled_velocities(np.asarray(q, dtype=float), pub.q_ref, t, dt)
         return task + null, pub
 
     def stop(self) -> None:
