@@ -12,9 +12,10 @@ Scenes: pa10-paper, and a generated Panda scene (the first the global plan label
 feasible, ``panda-s0-002``) for the Panda-to-PA10 ratio.
 
 Split: :class:`~multipreview.preview.SplitPreview` on pa10-paper with ``delay``
-set from this run's MultiPreview step p95 (``ceil(p95 / period)``); the control
-step is the step time of the periods where the previewer did not run, and the
-previewer's rate is ``1 / (delay * period)`` (measured: ``1 / median`` of its runs).
+set from this run's MultiPreview step p95 (``ceil(p95 / period)``, at least 2, so
+that some periods run the control step alone); the control step is the step time
+of the periods where the previewer did not run, and the previewer's rate is
+``1 / (delay * period)`` (measured: ``1 / median`` of its runs).
 The control step is the compiled law (``split``) and, for the A/B, the Python law
 (``split_python_law``); each also timed back to back on the run's states (the law
 alone, caches warm, as on a core of its own), and the compiled law's kernel call
@@ -71,7 +72,7 @@ def time_controller(scen: Scenario, name: str, duration: float) -> dict[str, Any
 def time_split(scen: Scenario, multi_p95: float, duration: float, law: str) -> dict[str, Any]:
     """The split controller with its delay set from the synchronous step's p95."""
     period = scen.simulation.period
-    delay = max(1, math.ceil(multi_p95 / period))
+    delay = max(2, math.ceil(multi_p95 / period))  # periods without the previewer
     res = time_controller(scen, f"SplitPreview@split.delay={delay}@split.law={law}", duration)
     ctrl = res["controller"]
     assert isinstance(ctrl, SplitPreview)
@@ -79,8 +80,8 @@ def time_split(scen: Scenario, multi_p95: float, duration: float, law: str) -> d
     return {
         "law": law,
         "delay_periods": delay,
-        "control_step_median_s": float(np.median(control)) if control.size else None,
-        "control_step_p95_s": float(np.percentile(control, 95)) if control.size else None,
+        "control_step_median_s": float(np.median(control)),
+        "control_step_p95_s": float(np.percentile(control, 95)),
         "control_step_back_to_back_median_s": back_to_back(scen, ctrl, res["run"]),
         "law_call_back_to_back_median_s": law_alone(scen, ctrl, res["run"]),
         "previewer_hz": 1.0 / (delay * period),

@@ -32,7 +32,7 @@ def test_controller_benchmark_runs():
     rows = result["rows_per_step"]
     assert rows["MultiPreview"] > rows["SinglePreview"] > rows["NoPreview"] > 0
     split = result["split"]
-    assert split["delay_periods"] >= 1 and split["control_step_median_s"] > 0
+    assert split["delay_periods"] >= 2 and split["control_step_median_s"] > 0
     assert split["law"] == "compiled" and split["control_step_back_to_back_median_s"] > 0
     assert 0 < split["law_call_back_to_back_median_s"] < split["control_step_back_to_back_median_s"]
     assert result["split_python_law"]["control_step_median_s"] > 0

@@ -294,3 +294,59 @@ def test_fused_generation_on_two_threads_equals_one(setup):
         for ga in (a, b):
             ga.step(scen.path.target(t), generations=4)
         _same_population(a, b)
+
+
+def _python_solve(field, Z, target, Q0):
+    """``ChartField.solve``'s Python path: the chart's call, then the evaluator's."""
+    sol = field.configurations(Z, target, Q0)
+    S = np.full(sol.Q.shape[0], -np.inf)
+    ok = sol.converged
+    S[ok] = field.evaluator(sol.Q[ok])
+    return sol.Q, S, sol.status, sol.residual, sol.iterations
+
+
+def test_a_field_solve_is_one_kernel_pass_with_the_python_paths_results(setup):
+    """Rows near the start, far from it (charts that do not converge) and beyond the
+    joint limits: configurations, S, statuses, residuals and iterations, bit for bit;
+    the work counter counts every row once."""
+    from multipreview.chart import IKStatus
+
+    scen, field = setup
+    rng = np.random.default_rng(12)
+    red, q0 = field.redundant_index, scen.initial_configuration
+    lo, hi = field.robot.lower[red], field.robot.upper[red]
+    seen = dict.fromkeys(IKStatus, 0)
+    for t in np.linspace(0.0, scen.path.duration, 5):
+        target = scen.path.target(float(t))
+        Z = np.vstack([q0[red] + rng.normal(0, s, (20, red.size)) for s in (0.05, 0.8, 3.0)])
+        Z[::7] = np.where(rng.random((Z[::7].shape[0], red.size)) < 0.5, lo - 0.1, hi + 0.1)
+        Q0 = np.repeat(q0[None], Z.shape[0], axis=0)
+        before = field.evaluations
+        got = field.solve(Z, target, Q0)
+        assert field.evaluations - before == Z.shape[0]
+        for a, b in zip(got, _python_solve(field, Z, target, Q0), strict=True):
+            assert np.array_equal(a, b)
+        for status in IKStatus:
+            seen[status] += int(np.count_nonzero(got.status == status))
+        assert np.all(np.isfinite(got.S) == (got.status == IKStatus.CONVERGED))
+    assert min(seen.values()) > 0, seen
+
+
+def test_a_flagged_field_row_is_evaluated_again_by_the_evaluator(setup, monkeypatch):
+    """A row the kernel flags (it wants the reference backend) takes the evaluator's S."""
+    from multipreview import field as field_module
+
+    scen, field = setup
+    rows = field_module.kf.field_rows
+
+    def flagging(*args):
+        rows(*args)
+        S, _, _, _, flags = args[-1]
+        S[0], flags[0] = np.nan, True  # the kernel's S of a flagged row is not used
+
+    monkeypatch.setattr(field_module.kf, "field_rows", flagging)
+    q0, red = scen.initial_configuration, field.redundant_index
+    Z = q0[red] + np.random.default_rng(13).normal(0, 0.05, (4, red.size))
+    Q0, target = np.repeat(q0[None], 4, axis=0), scen.path.target(0.2)
+    got = field.solve(Z, target, Q0)
+    assert np.array_equal(got.S, _python_solve(field, Z, target, Q0)[1])

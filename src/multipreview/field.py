@@ -18,11 +18,27 @@ from numpy.typing import NDArray
 from multipreview.chart import FastChart, HandTarget, IKStatus, RedundancyChart, TargetBatch
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import Evaluator
+from multipreview.evaluator.fast import FastEvaluator, analytic_distances
+from multipreview.kernels import field as kf
 from multipreview.kinematics import TaskSpace
 from multipreview.robot import Robot
 
 #: What a field solve accepts as hand targets: one for all rows, or one per row.
 Targets = HandTarget | TargetBatch | Sequence[HandTarget]
+
+
+def fused_rows(evaluator: Evaluator) -> bool:
+    """Whether a field with ``evaluator`` solves its rows in the fused kernel.
+
+    The fast evaluator with every distance in closed form, and fewer than 8
+    intermediate links (the kernel sums the link volumes in numpy's order only
+    for those), as the GA's compiled paths (:func:`multipreview.ga.fused.eligible`).
+    """
+    return (
+        analytic_distances(evaluator)
+        and isinstance(evaluator, FastEvaluator)
+        and evaluator.n_links < 8
+    )
 
 
 class ChartSolution(NamedTuple):
@@ -148,13 +164,44 @@ class ChartField:
     def solve(
         self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
     ) -> FieldResult:
-        """Configurations and S for ``Z: (N, k)``; S = -inf where the chart failed."""
+        """Configurations and S for ``Z: (N, k)``; S = -inf where the chart failed.
+
+        On one thread with the fast evaluator and every distance in closed form, the
+        chart solve and S of each row are one kernel pass (:meth:`_solve_fused`: the
+        same results, bit for bit); otherwise the chart's call, then the evaluator's.
+        """
+        if self.fast.threads == 1 and fused_rows(self.evaluator):
+            return self._solve_fused(Z, target, Q0)
         sol = self.configurations(Z, target, Q0)
         S = np.full(sol.Q.shape[0], -np.inf)
         ok = sol.converged
         if ok.any():
             S[ok] = self.evaluator(sol.Q[ok])
         return FieldResult(sol.Q, S, sol.status, sol.residual, sol.iterations)
+
+    def _solve_fused(
+        self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
+    ) -> FieldResult:
+        """:meth:`solve` in one call of :func:`~multipreview.kernels.field.field_rows`.
+
+        Rows the evaluator kernel flags (it wants the reference backend for them) are
+        evaluated again by the evaluator, as the GA's fused generation does.
+        """
+        Q = np.array(Q0, dtype=float, order="C")
+        N, ev = Q.shape[0], self.evaluator
+        assert isinstance(ev, FastEvaluator)
+        P, R = self.fast._targets(target, N)
+        S, status, flags = np.empty(N), np.empty(N, dtype=np.int8), np.empty(N, dtype=np.bool_)
+        residual, iterations = np.empty(N), np.empty(N, dtype=np.int64)
+        kf.field_rows(
+            Q, np.ascontiguousarray(Z, dtype=float), self.fast.problem, P, R,
+            self.fast.max_iterations, ev.problem, ev.scene.safety_distance, np.full(N, np.nan),
+            (S, status, residual, iterations, flags),
+        )  # fmt: skip
+        self.evaluations += N
+        if flags.any():
+            S[flags] = ev(Q[flags])
+        return FieldResult(Q, S, status, residual, iterations)
 
     def solve_from(
         self, Z: NDArray[np.float64], target: Targets, q0: NDArray[np.float64]

@@ -21,7 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.chart import HandTarget, IKStatus
-from multipreview.evaluator.fast import FastEvaluator, analytic_distances
+from multipreview.evaluator.fast import FastEvaluator
+from multipreview.field import fused_rows
 from multipreview.ga.operators import BlendCrossover, GaussianMutation, TournamentSelection
 from multipreview.kernels import field as kf
 from multipreview.kernels import ga as kg
@@ -44,9 +45,7 @@ def eligible(ga: GeneticAlgorithm) -> bool:
         and type(ga.selection) is TournamentSelection
         and type(ga.crossover) is BlendCrossover
         and type(ga.mutation) is GaussianMutation
-        and analytic_distances(ev)
-        and isinstance(ev, FastEvaluator)  # for the type checker: implied
-        and ev.n_links < 8
+        and fused_rows(ev)
     )
 
 
