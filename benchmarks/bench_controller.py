@@ -18,8 +18,11 @@ of the periods where the previewer did not run, and the previewer's rate is
 ``1 / (delay * period)`` (measured: ``1 / median`` of its runs).
 The control step is the compiled law (``split``) and, for the A/B, the Python law
 (``split_python_law``); each also timed back to back on the run's states (the law
-alone, caches warm, as on a core of its own), and the compiled law's kernel call
-alone (``law_call_back_to_back_median_s``: the path's feed-forward is in it).
+alone, caches warm, as on a core of its own), the compiled law's kernel call
+alone (``law_call_back_to_back_median_s``: the path's feed-forward is in it), and
+the control step after 1 ms of a busy Python loop each time
+(``control_step_after_1ms_python_median_s``: what the interpreter alone does to the
+caches between two steps).
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
@@ -84,6 +87,7 @@ def time_split(scen: Scenario, multi_p95: float, duration: float, law: str) -> d
         "control_step_p95_s": float(np.percentile(control, 95)),
         "control_step_back_to_back_median_s": back_to_back(scen, ctrl, res["run"]),
         "law_call_back_to_back_median_s": law_alone(scen, ctrl, res["run"]),
+        "control_step_after_1ms_python_median_s": back_to_back(scen, ctrl, res["run"], 1e-3),
         "previewer_hz": 1.0 / (delay * period),
         "previewer_hz_measured": 1.0 / float(np.median(ctrl.previewer_seconds)),
         "q_ref_age_s": [delay * period, (2 * delay - 1) * period],
@@ -91,17 +95,22 @@ def time_split(scen: Scenario, multi_p95: float, duration: float, law: str) -> d
     }
 
 
-def back_to_back(scen: Scenario, ctrl: SplitPreview, run: Any) -> float:
+def back_to_back(scen: Scenario, ctrl: SplitPreview, run: Any, idle: float = 0.0) -> float:
     """Median time [s] of the control step's law on the run's states, one after the other.
 
     As on a core of its own: no previewer and no simulation between two steps to
     evict the law's code and data from the caches (the in-loop median has them).
+    With ``idle > 0`` [s], a busy Python loop of that long runs before each step
+    (the interpreter's own code and data in the caches, as in a control loop).
     """
     period = scen.simulation.period
     pairs = zip(run.t, run.q, strict=True)
     states = [ControlState(float(t), Configuration(scen.robot, q)) for t, q in pairs]
     times = []
     for state, q_ref in zip(states, run.q_ref, strict=True):
+        until = time.perf_counter() + idle
+        while time.perf_counter() < until:
+            pass
         t0 = time.perf_counter()
         ctrl.velocities(state, q_ref, period)
         times.append(time.perf_counter() - t0)
