@@ -162,6 +162,9 @@ def test_cached_winners_equal_a_fresh_clearing(pa10_setup):
         P = ga.population
         fresh = clearing(P.Z, P.S, ga.config.niche_radius)
         assert np.array_equal(ga._winner_mask(), fresh)
+    # the recomputation (when more winners than survivors left no cached mask)
+    ga._winners = None
+    assert np.array_equal(ga._winner_mask(), clearing(P.Z, P.S, ga.config.niche_radius))
 
 
 def test_the_work_counter_counts_every_chart_row_of_a_ga(planar_setup):
