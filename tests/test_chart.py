@@ -174,3 +174,20 @@ def test_paper_reach_margin():
     assert round(frac.min(), 2) == 0.68 and round(frac.max(), 2) == 0.83
     suggested = PaperPA10(base_xyz=(-0.3, 0.0, 0.0)).reach_fraction(T)
     assert round(suggested.min(), 2) == 0.80 and round(suggested.max(), 2) == 0.97
+
+
+def test_the_fast_charts_row_targets_are_the_target_repeated(paper_chart):
+    """One target for N rows: C-contiguous float64 copies, each row the target's own."""
+    from multipreview.chart import FastChart, TargetBatch
+
+    fast = FastChart(paper_chart)
+    R = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])  # not symmetric
+    target = HandTarget([0.3, -0.4, 0.5], R)
+    P, RR = fast._targets(target, 4)
+    assert np.array_equal(P, np.broadcast_to(target.position, (4, 3)))
+    assert np.array_equal(RR, np.broadcast_to(target.rotation, (4, 3, 3)))
+    assert P.flags.c_contiguous and RR.flags.c_contiguous and P.dtype == RR.dtype == float
+    batch = TargetBatch(np.array([[0.1, 0.2, 0.3]]), R[None])
+    assert np.array_equal(fast._targets(batch, 1)[1], R[None])
+    P[0, 0] = 9.0  # a copy: the target is not written
+    assert target.position[0] == 0.3

@@ -327,3 +327,29 @@ def test_the_step_needs_the_paths_table():
     q = scen.initial_configuration
     with pytest.raises(MultipreviewError, match="needs the path's kernel table"):
         law.step(q, q, 0.0, 0.01)
+
+
+def test_the_step_takes_any_float_vector_as_velocities_does_and_pickles():
+    """A strided view, float32 and a list give the float64 contiguous call's velocities
+    (one kernel signature: nothing compiles in a control loop); a pickled law steps alike."""
+    import pickle
+
+    scen = load_scenario("pa10-paper")
+    ctrl = scen.controller("NoPreview")
+    law = CompiledLaw(ctrl.field, ctrl.gains, scen.path.table())
+    q = scen.initial_configuration
+    q_ref = q + 0.1
+    want = law.step(q, q_ref, 0.3, 0.01)
+    strided = np.stack([q, q], axis=1)[:, 0]
+    assert not strided.flags.c_contiguous
+    for qq in (strided, q.tolist()):
+        got = law.step(qq, q_ref, 0.3, 0.01)
+        assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
+    q32 = q.astype(np.float32)
+    got = law.step(q32, q_ref, 0.3, 0.01)
+    p_d, R_d, linear = ctrl.feed_forward(0.3, 0.01)
+    also = law.velocities(q32, q_ref, (p_d, R_d), linear)
+    assert all(np.array_equal(g, w) for g, w in zip(got, also, strict=True))
+    again = pickle.loads(pickle.dumps(law))
+    got = again.step(q, q_ref, 0.3, 0.01)
+    assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))

@@ -23,8 +23,9 @@ def setup(request):
 
 
 def _pair(field, **cfg):
+    """A compiled GA, and a Python one whose field solves are the Python path too."""
     fast = GeneticAlgorithm(field, GAConfig(fused=True, **cfg))
-    slow = GeneticAlgorithm(field, GAConfig(fused=False, **cfg))
+    slow = GeneticAlgorithm(field.unfused(), GAConfig(fused=False, **cfg))
     assert fast.fused and not slow.fused
     return fast, slow
 
@@ -302,6 +303,8 @@ def _python_solve(field, Z, target, Q0):
     S = np.full(sol.Q.shape[0], -np.inf)
     ok = sol.converged
     S[ok] = field.evaluator(sol.Q[ok])
+    got = field.unfused().solve(Z, target, Q0)
+    assert all(np.array_equal(a, b) for a, b in zip(got, (sol.Q, S), strict=False))
     return sol.Q, S, sol.status, sol.residual, sol.iterations
 
 

@@ -75,3 +75,23 @@ def test_a_published_fallback_is_the_local_method_at_the_present_state(planar):
         assert out.fallback
         want = gradient_reference(split.field, split.path, s, previewer.local)
         assert np.array_equal(out.q_ref, want)
+
+
+def test_the_compiled_law_must_follow_the_previewers_path(planar):
+    """A law built on another path's table is refused; the Python law has no compiled call."""
+    from multipreview.errors import MultipreviewError
+    from multipreview.path import LinePath
+    from multipreview.preview.compiled import CompiledLaw
+
+    split = planar.controller("SplitPreview")
+    assert isinstance(split, SplitPreview) and split.law is not None
+    other = LinePath(np.zeros(3), np.array([0.1, 0.0, 0.0]), 3.0, np.eye(3))
+    law = CompiledLaw(split.field, split.gains, other.table())
+    with pytest.raises(MultipreviewError, match="not the previewer's path's"):
+        SplitPreview(split.previewer, split.config, law)
+    same = CompiledLaw(split.field, split.gains, planar.path.table())
+    assert SplitPreview(split.previewer, split.config, same).law is same
+    python = planar.controller("SplitPreview@split.law=python")
+    q = planar.initial_configuration
+    with pytest.raises(MultipreviewError, match="needs the compiled law"):
+        python.compiled_velocities(q, q, 0.0, 0.01)

@@ -10,7 +10,7 @@ reference all go through :class:`ChartField`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -88,7 +88,9 @@ class ChartField:
         evaluator: gives S (shared by everything in a run).
         fast: the compiled chart (its Newton iteration cap).
         evaluations: chart rows solved so far, by this field and by every field made
-            from it with :meth:`with_iterations` (one shared work counter).
+            from it with :meth:`with_iterations` or :meth:`unfused` (one shared work
+            counter).
+        fused: whether :meth:`solve` may take the fused kernel pass (see there).
     """
 
     def __init__(
@@ -119,7 +121,8 @@ class ChartField:
         self.chart = chart
         self.evaluator = evaluator
         self.fast = FastChart(chart, threads=threads, max_iterations=ik_iterations)
-        self._work = [0]  # shared with the fields of with_iterations
+        self.fused = True
+        self._work = [0]  # shared with the fields of with_iterations and unfused
 
     @property
     def evaluations(self) -> int:
@@ -148,7 +151,17 @@ class ChartField:
     def with_iterations(self, ik_iterations: int) -> ChartField:
         """The same field (same evaluator and work counter) with another Newton cap."""
         other = ChartField(self.chart, self.evaluator, ik_iterations, self.fast.threads)
-        other._work = self._work
+        other._work, other.fused = self._work, self.fused
+        return other
+
+    def unfused(self) -> ChartField:
+        """The same field whose :meth:`solve` is always the chart's call, then the evaluator's.
+
+        The path the fused kernel pass is held to (tests, and the GA's Python path
+        in them); the same evaluator, Newton cap and work counter.
+        """
+        other = self.with_iterations(self.fast.max_iterations)
+        other.fused = False
         return other
 
     def configurations(
@@ -170,7 +183,7 @@ class ChartField:
         chart solve and S of each row are one kernel pass (:meth:`_solve_fused`: the
         same results, bit for bit); otherwise the chart's call, then the evaluator's.
         """
-        if self.fast.threads == 1 and fused_rows(self.evaluator):
+        if self.fused and self.fast.threads == 1 and fused_rows(self.evaluator):
             return self._solve_fused(Z, target, Q0)
         sol = self.configurations(Z, target, Q0)
         S = np.full(sol.Q.shape[0], -np.inf)
@@ -178,6 +191,21 @@ class ChartField:
         if ok.any():
             S[ok] = self.evaluator(sol.Q[ok])
         return FieldResult(sol.Q, S, sol.status, sol.residual, sol.iterations)
+
+    def kernel_rows(
+        self, target: Targets, N: int, cap: int | None = None
+    ) -> tuple[Any, NDArray[np.float64], NDArray[np.float64], int, Any, float]:
+        """The fused row kernels' inputs for N rows (``kernels/field``, fast evaluator).
+
+        Returns ``(chart problem, positions (N, 3) [m], rotations (N, 3, 3), Newton
+        cap, AMSIP problem, d_s [m])``; the cap is the field's unless ``cap`` is given
+        (a GA's children may have their own).
+        """
+        ev = self.evaluator
+        assert isinstance(ev, FastEvaluator)
+        P, R = self.fast._targets(target, N)
+        cap = self.fast.max_iterations if cap is None else cap
+        return self.fast.problem, P, R, cap, ev.problem, ev.scene.safety_distance
 
     def _solve_fused(
         self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
@@ -188,19 +216,16 @@ class ChartField:
         evaluated again by the evaluator, as the GA's fused generation does.
         """
         Q = np.array(Q0, dtype=float, order="C")
-        N, ev = Q.shape[0], self.evaluator
-        assert isinstance(ev, FastEvaluator)
-        P, R = self.fast._targets(target, N)
+        N = Q.shape[0]
         S, status, flags = np.empty(N), np.empty(N, dtype=np.int8), np.empty(N, dtype=np.bool_)
         residual, iterations = np.empty(N), np.empty(N, dtype=np.int64)
         kf.field_rows(
-            Q, np.ascontiguousarray(Z, dtype=float), self.fast.problem, P, R,
-            self.fast.max_iterations, ev.problem, ev.scene.safety_distance, np.full(N, np.nan),
-            (S, status, residual, iterations, flags),
+            Q, np.ascontiguousarray(Z, dtype=float), *self.kernel_rows(target, N),
+            np.full(N, np.nan), (S, status, residual, iterations, flags),
         )  # fmt: skip
         self.evaluations += N
         if flags.any():
-            S[flags] = ev(Q[flags])
+            S[flags] = self.evaluator(Q[flags])
         return FieldResult(Q, S, status, residual, iterations)
 
     def solve_from(

@@ -365,6 +365,13 @@ def _table(
     )  # fmt: skip
 
 
+def same_table(a: PathTable, b: PathTable | None) -> bool:
+    """Whether two path tables are the same path (every field equal, arrays by value)."""
+    if b is None:
+        return False
+    return all(np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(a, b, strict=True))
+
+
 #: Keys of a scenario's ``[path]`` table for a straight line.
 LINE_KEYS = ("start", "velocity", "duration", "rpy")
 #: Keys of a ``[path]`` table made of segments, and of each kind of segment.

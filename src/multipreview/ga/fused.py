@@ -14,14 +14,13 @@ redoes the work in Python; the rows the kernel solved before are then not counte
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.chart import HandTarget, IKStatus
-from multipreview.evaluator.fast import FastEvaluator
 from multipreview.field import fused_rows
 from multipreview.ga.operators import BlendCrossover, GaussianMutation, TournamentSelection
 from multipreview.kernels import field as kf
@@ -86,17 +85,6 @@ def draws(ga: GeneticAlgorithm, size: int, n_child: int, n_imm: int) -> kg.Draws
     return kg.Draws(ia, ib, blend, keep, hit, noise, Zi, anywhere, np.ascontiguousarray(Qr))
 
 
-def _field_args(ga: GeneticAlgorithm, target: HandTarget, N: int, cap: int) -> tuple[Any, ...]:
-    """``(chart problem, positions, rotations, Newton cap, AMSIP problem, d_s)`` for N rows.
-
-    :func:`row_problem`'s parts, with the target repeated per row and the Newton cap
-    ``cap`` (a generation's children may have their own).
-    """
-    rp = row_problem(ga, target)
-    P, R = ga.field.fast._targets(target, N)
-    return (rp.chart, P, R, cap, rp.amsip, rp.safety)
-
-
 def offspring(
     ga: GeneticAlgorithm, target: HandTarget, shared: NDArray[np.float64], n_child: int, n_imm: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int8]]:
@@ -115,7 +103,7 @@ def offspring(
     Z, Q, S = np.empty((N, k)), np.empty((N, n)), np.empty(N)
     status = np.empty(N, dtype=np.int8)
     residual, its, flags = np.empty(N), np.empty(N, dtype=np.int64), np.empty(N, dtype=np.bool_)
-    fld = _field_args(ga, target, N, ga.child_field.fast.max_iterations)
+    fld = ga.field.kernel_rows(target, N, ga.child_field.fast.max_iterations)
     # an individual's S is the evaluation of its Q where its chart solve converged
     known_P = np.where(Pop.status == IKStatus.CONVERGED, Pop.S, np.nan)
     known = np.empty(N)
@@ -147,12 +135,8 @@ def offspring(
 
 def row_problem(ga: GeneticAlgorithm, target: HandTarget) -> kf.RowProblem:
     """The :class:`~multipreview.kernels.field.RowProblem` of the GA's field at ``target``."""
-    fast, ev = ga.field.fast, ga.field.evaluator
-    assert isinstance(ev, FastEvaluator)
-    P, R = fast._targets(target, 1)
-    return kf.RowProblem(
-        fast.problem, P[0], R[0], fast.max_iterations, ev.problem, ev.scene.safety_distance
-    )
+    cp, P, R, cap, ap, safety = ga.field.kernel_rows(target, 1)
+    return kf.RowProblem(cp, P[0], R[0], cap, ap, safety)
 
 
 def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak | None:

@@ -275,6 +275,16 @@ class CompiledLaw:
             raise _law_error(LawStatus(status), where, dq_task)
         return dq_task, dq_null
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickled without the handle (a numba structref); :meth:`__setstate__` rebuilds it."""
+        return {**self.__dict__, "handle": None}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """Restore, and build the handle again from the problem and the path's table."""
+        self.__dict__.update(state)
+        if self.path is not None:
+            self.handle = K.law_handle(self.problem, self.path)
+
     def step(
         self,
         q: NDArray[np.float64],
@@ -290,8 +300,8 @@ class CompiledLaw:
         (:func:`~multipreview.kernels.control.control_step`).
 
         Args:
-            q: ``(nq,)`` the configuration [rad] (float64, contiguous).
-            q_ref: ``(nq,)`` the reference [rad] (float64, contiguous).
+            q: ``(nq,)`` the configuration [rad].
+            q_ref: ``(nq,)`` the reference [rad].
             t: the time now [s].
             dt: the period [s], > 0.
             name: the controller's name, for the messages.
@@ -305,9 +315,13 @@ class CompiledLaw:
                 "CompiledLaw.step needs the path's kernel table (a line or segment path "
                 "with a constant orientation); use velocities() with the feed-forward"
             )
+        q = np.ascontiguousarray(q, dtype=float)  # one kernel signature (no compile in a loop)
         n = q.size
         dq_task, dq_null = np.empty(n), np.empty(n)
-        status = K.control_step(q, q_ref, float(t), float(dt), self.handle, dq_task, dq_null)
+        status = K.control_step(
+            q, np.ascontiguousarray(q_ref, dtype=float), float(t), float(dt), self.handle,
+            dq_task, dq_null,
+        )  # fmt: skip
         if status:
             raise _law_error(LawStatus(status), (name, t), dq_task)
         return dq_task, dq_null

@@ -44,8 +44,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multipreview.config import check_fields, require
+from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
-from multipreview.path import HandPath
+from multipreview.path import HandPath, same_table
 from multipreview.preview.base import Controller, ControllerSettings, ControlOutput, ControlState
 from multipreview.preview.compiled import CompiledLaw
 from multipreview.preview.multi_preview import MultiPreview
@@ -99,6 +100,12 @@ class SplitPreview(Controller):
             law: the control step's compiled law (None: the Python law).
         """
         super().__init__(previewer.path, previewer.field, previewer.gains)
+        table = previewer.path.table()
+        if law is not None and law.path is not None and not same_table(law.path, table):
+            raise MultipreviewError(
+                "SplitPreview: the compiled law's path table is not the previewer's path's; "
+                "build the law with CompiledLaw(field, gains, path.table())"
+            )
         self.previewer = previewer
         self.config = config or SplitConfig()
         self.law = law
@@ -126,20 +133,35 @@ class SplitPreview(Controller):
         return self.compiled_velocities(state.conf.q, q_ref, state.t, dt)
 
     def compiled_velocities(
-        self, q: NDArray[np.float64], q_ref: NDArray[np.float64], t: float, dt: float | None
+        self,
+        q: NDArray[np.float64],
+        q_ref: NDArray[np.float64],
+        t: float,
+        dt: float | None,
+        name: str | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(dq_task, dq_null)`` [rad/s] of the compiled law at ``(q, t)`` towards ``q_ref``.
 
         One kernel call with the path's feed-forward in it where the path has a kernel
         table and the period ``dt`` [s] is known; else the feed-forward in Python
         (:meth:`feed_forward`: the tangent when ``dt`` is None), then the law's call.
-        The two give the same velocities bit for bit.
+        The two give the same velocities bit for bit. ``name`` is the caller's, for
+        the messages (default this controller's).
+
+        Raises:
+            MultipreviewError: the split has no compiled law (``law = "python"``).
+            ShapeError: as :meth:`CompiledLaw.velocities`.
         """
-        assert self.law is not None
+        if self.law is None:
+            raise MultipreviewError(
+                "SplitPreview.compiled_velocities needs the compiled law ([controller.split] "
+                "law = 'compiled'); with law = 'python' use velocities()"
+            )
+        name = name or self.name
         if dt is not None and self.law.path is not None:
-            return self.law.step(q, q_ref, t, dt, self.name)
+            return self.law.step(q, q_ref, t, dt, name)
         p_d, R_d, linear = self.feed_forward(t, dt)
-        return self.law.velocities(q, q_ref, (p_d, R_d), linear, (self.name, t))
+        return self.law.velocities(q, q_ref, (p_d, R_d), linear, (name, t))
 
     def prepare(self, state: ControlState) -> None:
         """Converge the previewer and publish its first answer (as if run before t0)."""

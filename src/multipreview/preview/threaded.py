@@ -137,7 +137,7 @@ class ThreadedSplit:
         pub = self.publications[-1]
         if pub.stop:
             return np.zeros(q.size), pub
-        task, null = self.split.compiled_velocities(np.asarray(q, dtype=float), pub.q_ref, t, dt)
+        task, null = self.split.compiled_velocities(q, pub.q_ref, t, dt, "ThreadedSplit")
         return task + null, pub
 
     def stop(self) -> None:
