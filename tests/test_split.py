@@ -95,3 +95,23 @@ def test_the_compiled_law_must_follow_the_previewers_path(planar):
     q = planar.initial_configuration
     with pytest.raises(MultipreviewError, match="needs the compiled law"):
         python.compiled_velocities(q, q, 0.0, 0.01)
+
+
+def test_a_path_without_a_kernel_table_takes_the_feed_forward_in_python(planar):
+    """planar4's line as a Python function (no table): the split's run is the table's
+    (the law's feed-forward in Python, then its kernel call) to 1e-9 rad: the first
+    step's tangent is the function path's numerical one (2e-14 rad apart after it)."""
+    from multipreview.path import FunctionPath
+
+    line = planar.path
+    fn = FunctionPath(lambda t: line.start + t * line.velocity, line.rotation, line.duration)
+    assert fn.table() is None
+    table = planar.controller("SplitPreview@split.delay=2")
+    assert isinstance(table, SplitPreview) and table.law is not None
+    prev = table.previewer
+    mp = MultiPreview(fn, prev.field, prev.gains, prev.config, prev.gas[0].config, prev.local)
+    law = type(table.law)(prev.field, prev.gains, None)
+    python = SplitPreview(mp, table.config, law)
+    cfg = SimulationConfig(duration=0.3)
+    a, b = simulate(planar, table, cfg), simulate(planar, python, cfg)
+    assert a.t.size == b.t.size and np.max(np.abs(a.q - b.q)) < 1e-9
