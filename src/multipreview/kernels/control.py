@@ -522,8 +522,9 @@ class LawHandle(structref.StructRefProxy):
     The path's is a :class:`~multipreview.kernels.path.PathTable`.
 
     A call of :func:`control_step` unboxes this one argument, where the two tuples
-    are 40 fields unboxed at each call (5 us of a 30 us law on pa10-paper; a
-    structref, unlike a jitclass, lets the kernels that take it be cached).
+    are 40 fields unboxed at each call (``bench_controller.py``'s law call: 31.5 us
+    before, the feed-forward outside it; 21.6 us with it inside). A structref, unlike
+    a jitclass, lets the kernels that take it be cached.
     """
 
 
