@@ -183,11 +183,11 @@ def test_the_fast_charts_row_targets_are_the_target_repeated(paper_chart):
     fast = FastChart(paper_chart)
     R = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])  # not symmetric
     target = HandTarget([0.3, -0.4, 0.5], R)
-    P, RR = fast._targets(target, 4)
+    P, RR = fast.row_targets(target, 4)
     assert np.array_equal(P, np.broadcast_to(target.position, (4, 3)))
     assert np.array_equal(RR, np.broadcast_to(target.rotation, (4, 3, 3)))
     assert P.flags.c_contiguous and RR.flags.c_contiguous and P.dtype == RR.dtype == float
     batch = TargetBatch(np.array([[0.1, 0.2, 0.3]]), R[None])
-    assert np.array_equal(fast._targets(batch, 1)[1], R[None])
+    assert np.array_equal(fast.row_targets(batch, 1)[1], R[None])
     P[0, 0] = 9.0  # a copy: the target is not written
     assert target.position[0] == 0.3

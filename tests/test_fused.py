@@ -353,3 +353,17 @@ def test_a_flagged_field_row_is_evaluated_again_by_the_evaluator(setup, monkeypa
     Q0, target = np.repeat(q0[None], 4, axis=0), scen.path.target(0.2)
     got = field.solve(Z, target, Q0)
     assert np.array_equal(got.S, _python_solve(field, Z, target, Q0)[1])
+
+
+def test_a_field_solve_on_two_threads_is_the_python_paths_and_one_threads(setup):
+    """The fused pass in parallel chunks (``ChartField.solve_rows``): the same rows as
+    the Python path on two threads and as the fused pass on one, bit for bit."""
+    scen, field = setup
+    two = ChartField(field.chart, field.evaluator, threads=2)
+    rng = np.random.default_rng(14)
+    red, q0 = field.redundant_index, scen.initial_configuration
+    Z = q0[red] + rng.normal(0, 0.5, (40, red.size))
+    Q0, target = np.repeat(q0[None], 40, axis=0), scen.path.target(0.4)
+    got = two.solve(Z, target, Q0)
+    for want in (two.unfused().solve(Z, target, Q0), field.solve(Z, target, Q0)):
+        assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))

@@ -415,7 +415,7 @@ def check_chart(
     return ChartReport(sols, svals, cond)
 
 
-def _max_threads() -> int:
+def max_threads() -> int:
     """The number of numba threads (the most a parallel batch can use)."""
     return int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
 
@@ -477,14 +477,14 @@ class FastChart:
 
         Q = np.array(Q0, dtype=float, order="C")
         N = Q.shape[0]
-        P, R = self._targets(target, N)
+        P, R = self.row_targets(target, N)
         status = np.empty(N, dtype=np.int8)
         residual = np.empty(N)
         iterations = np.empty(N, dtype=np.int64)
         args = (Q, np.ascontiguousarray(Z, dtype=float), self.problem, P, R)
         if self.threads > 1 and N > 1:
             previous = numba.get_num_threads()
-            numba.set_num_threads(min(self.threads, _max_threads()))
+            numba.set_num_threads(min(self.threads, max_threads()))
             try:
                 kc.chart_batch_parallel(
                     *args, status, residual, iterations, min(N, 4 * self.threads)
@@ -496,11 +496,11 @@ class FastChart:
         return Q, status, residual, iterations
 
     @staticmethod
-    def _targets(
+    def row_targets(
         target: HandTarget | TargetBatch | Sequence[HandTarget], N: int
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Each row's hand target as C-contiguous ``(N, 3)`` positions, ``(N, 3, 3)`` rotations."""
-        if isinstance(target, HandTarget):  # filled, not broadcast: the same, 10x cheaper
+        if isinstance(target, HandTarget):  # filled row by row: no broadcast view to copy
             P, R = np.empty((N, 3)), np.empty((N, 3, 3))
             P[:], R[:] = target.position, target.rotation
         elif isinstance(target, TargetBatch):

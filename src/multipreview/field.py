@@ -12,10 +12,18 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from multipreview.chart import FastChart, HandTarget, IKStatus, RedundancyChart, TargetBatch
+from multipreview.chart import (
+    FastChart,
+    HandTarget,
+    IKStatus,
+    RedundancyChart,
+    TargetBatch,
+    max_threads,
+)
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import Evaluator
 from multipreview.evaluator.fast import FastEvaluator, analytic_distances
@@ -179,11 +187,11 @@ class ChartField:
     ) -> FieldResult:
         """Configurations and S for ``Z: (N, k)``; S = -inf where the chart failed.
 
-        On one thread with the fast evaluator and every distance in closed form, the
-        chart solve and S of each row are one kernel pass (:meth:`_solve_fused`: the
-        same results, bit for bit); otherwise the chart's call, then the evaluator's.
+        With the fast evaluator and every distance in closed form, the chart solve and
+        S of each row are one kernel pass (:meth:`_solve_fused`: the same results, bit
+        for bit); otherwise the chart's call, then the evaluator's.
         """
-        if self.fused and self.fast.threads == 1 and fused_rows(self.evaluator):
+        if self.fused and fused_rows(self.evaluator):
             return self._solve_fused(Z, target, Q0)
         sol = self.configurations(Z, target, Q0)
         S = np.full(sol.Q.shape[0], -np.inf)
@@ -203,9 +211,48 @@ class ChartField:
         """
         ev = self.evaluator
         assert isinstance(ev, FastEvaluator)
-        P, R = self.fast._targets(target, N)
+        P, R = self.fast.row_targets(target, N)
         cap = self.fast.max_iterations if cap is None else cap
         return self.fast.problem, P, R, cap, ev.problem, ev.scene.safety_distance
+
+    def solve_rows(
+        self,
+        Q: NDArray[np.float64],
+        Z: NDArray[np.float64],
+        args: tuple[Any, ...],
+        known: NDArray[np.float64],
+        out: tuple[NDArray[Any], ...],
+    ) -> None:
+        """The fused row kernel on ``Q (N, nq)``, in place (the warm starts), into ``out``.
+
+        On this field's chart threads: one call of ``kernels/field.field_rows``, or of
+        ``field_rows_parallel`` in chunks when there are several (rows are
+        independent: the same results).
+
+        Args:
+            Q: ``(N, nq)`` warm starts [rad], overwritten by the solutions.
+            Z: ``(N, k)`` redundant values [rad].
+            args: :meth:`kernel_rows`' tuple.
+            known: ``(N,)`` S of each warm start where it is a configuration already
+                evaluated, else NaN.
+            out: ``(S, status, residual, iterations, flags)``, each ``(N,)``.
+        """
+        N, threads = Q.shape[0], self.fast.threads
+        cp, P, R, cap, ap, safety = args
+        if threads == 1 or N == 1:
+            kf.field_rows(Q, Z, cp, P, R, cap, ap, safety, known, out)
+            return
+        previous = numba.get_num_threads()
+        numba.set_num_threads(min(threads, max_threads()))
+        try:
+            chunks = min(N, 4 * threads)
+            S, status, residual, iterations, flags = out
+            kf.field_rows_parallel(
+                Q, Z, cp, P, R, cap, ap, safety, known, S, status, residual, iterations, flags,
+                chunks,
+            )  # fmt: skip
+        finally:
+            numba.set_num_threads(previous)
 
     def _solve_fused(
         self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
@@ -219,8 +266,8 @@ class ChartField:
         N = Q.shape[0]
         S, status, flags = np.empty(N), np.empty(N, dtype=np.int8), np.empty(N, dtype=np.bool_)
         residual, iterations = np.empty(N), np.empty(N, dtype=np.int64)
-        kf.field_rows(
-            Q, np.ascontiguousarray(Z, dtype=float), *self.kernel_rows(target, N),
+        self.solve_rows(
+            Q, np.ascontiguousarray(Z, dtype=float), self.kernel_rows(target, N),
             np.full(N, np.nan), (S, status, residual, iterations, flags),
         )  # fmt: skip
         self.evaluations += N

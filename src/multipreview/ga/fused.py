@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -113,14 +112,7 @@ def offspring(
         kg.new_rows(
             Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), ga.chart.home, Z, Q, known
         )
-        previous = numba.get_num_threads()
-        numba.set_num_threads(min(threads, int(numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
-        try:
-            cp, P, R, cap, ap, safety = fld
-            chunks = min(N, 4 * threads)
-            kf.field_rows_parallel(Q, Z, cp, P, R, cap, ap, safety, known, *out, chunks)
-        finally:
-            numba.set_num_threads(previous)
+        ga.field.solve_rows(Q, Z, fld, known, out)
     else:
         kg.offspring_rows(
             Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), ga.chart.home, fld,
