@@ -190,6 +190,63 @@ def test_least_change_is_the_python_one():
     assert 0 < none < 300
 
 
+def test_meets_is_least_changes_first_test():
+    """``meets`` says z meets every row exactly where each row's normalised miss is at
+    most 1e-12 (rows of norm <= 1e-9 ignored); then ``least_change`` returns z itself.
+    A NaN or an infinite bound is not met, and ``least_change`` reports the overflow."""
+    rng = np.random.default_rng(11)
+    met = 0
+    for _ in range(400):
+        k, r = rng.integers(1, 5), rng.integers(0, 12)
+        A, z = rng.normal(size=(r, k)), rng.normal(size=k)
+        miss = rng.uniform(-1.0, 0.05, r)  # > 0: the row misses z by that much [normalised]
+        miss[np.abs(miss) < 1e-6] = -1e-6
+        b = A @ z + miss * np.linalg.norm(A, axis=1)
+        A[rng.random(r) < 0.1] = 0.0  # rows least_change drops
+        want = bool(np.all((miss <= 0) | ~A.any(axis=1)))
+        assert K.meets(A, b, z) == want
+        if want:
+            met += 1
+            x, status = K.least_change(A, b, z)
+            assert status == 0 and np.array_equal(x, z)
+            assert np.array_equal(least_change(A, b, z), z)
+    assert 50 < met < 350, met
+    A, z = np.eye(2), np.zeros(2)
+    for bad in (np.nan, np.inf):
+        b = np.array([-1.0, bad])
+        assert not K.meets(A, b, z) and K.least_change(A, b, z)[1] == K.LAW_OVERFLOW
+
+
+def test_the_gradient_bound_holds_and_spares_rows_their_gradient():
+    """``gradient_bound`` is at least ``|G_i| . vm`` of the central differences, on every
+    link inside ``d_s`` of the three robots' states (deep ones too; at its tightest 1.15
+    times it, 2026-12-15), and on the PA10 and the Panda it shows many of the rows the
+    speed limits imply without their gradient."""
+    for name in sorted(SCENES):
+        scen = load_scenario(SCENES[name])
+        ctrl = scen.controller("NoPreview")
+        law = CompiledLaw(ctrl.field, ctrl.gains)
+        vm = ctrl.robot.velocity_limit + 0.5  # as max(vmax, |dq_task|) can be
+        rng = np.random.default_rng(12)
+        states = itertools.chain(_states(scen, ctrl, rng, 150), _deep_states(scen, ctrl, rng, 20))
+        rows = implied = spared = 0
+        for q, _, _ in states:
+            fr = K.frames_at(q, law.problem)
+            d, phi = K.distances(fr, law.problem), K.potentials(fr, law.problem)
+            G = K.potential_gradient(q, fr, phi < 0, law.problem)
+            for i in np.flatnonzero(phi < 0):
+                bound = K.gradient_bound(fr, i, d[i], vm, law.problem)
+                fd = np.abs(G[i]) @ vm
+                assert bound >= fd, (name, q, i)
+                rate = -ctrl.gains.K_s * (phi[i] - ctrl.gains.barrier_potential())
+                rows += 1
+                implied += rate < -fd
+                spared += K.bound_implies(rate, bound)
+        assert rows > 10, (name, rows)
+        if name != "planar4":  # pa10-paper: 9 of 17 spared, the Panda 28 of 43 (2026-12-15)
+            assert spared > 0.3 * implied > 0, (name, rows, implied, spared)
+
+
 def test_pinv_is_the_kinematics_one_also_near_a_singularity():
     rng = np.random.default_rng(5)
     for _ in range(100):
@@ -214,7 +271,7 @@ def test_the_gradient_of_the_links_inside_is_the_python_one():
             phi = ctrl.field.evaluator.evaluate(q).potentials[0]
             links = phi < 0
             want = ctrl.potential_gradient(ControlState(t, Configuration(ctrl.robot, q)))
-            got = K.potential_gradient(q, links, law.problem)
+            got = K.potential_gradient(q, K.frames_at(q, law.problem), links, law.problem)
             assert np.array_equal(got[links], want[links]) and not got[~links].any()
             compared += int(links.sum())
             rate = -ctrl.gains.K_s * (phi[links] - ctrl.gains.barrier_potential())

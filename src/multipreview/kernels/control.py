@@ -21,10 +21,17 @@ from numba import njit, types
 from numba.experimental import structref
 from numpy.typing import NDArray
 
+from multipreview.kernels import NO_NRT
 from multipreview.kernels.amsip import RANK_RTOL
 from multipreview.kernels.chart import chart_scratch, task_residual
 from multipreview.kernels.distance import distance_scratch, link_distances, some_link_distances
-from multipreview.kernels.kinematics import chain_frames, frames_scratch, jacobian_column
+from multipreview.kernels.kinematics import (
+    chain_frames,
+    chain_joint_frames,
+    frames_scratch,
+    jacobian_column,
+)
+from multipreview.kernels.linalg import matmul, matvec
 from multipreview.kernels.path import path_point
 
 #: Status bits of :func:`control_law` (= ``multipreview.preview.compiled.LawStatus``).
@@ -165,7 +172,7 @@ def nnls(E, e, maxiter):
     u = np.zeros(nc)
     passive = np.zeros(nc, dtype=np.bool_)
     tol = 10.0 * 2.220446049250313e-16 * max(E.shape[0], nc) * max(1.0, np.max(np.abs(E)))
-    w = E.T @ e
+    w = matvec(E.T, e)
     it = 0
     while True:
         t, best = -1, tol
@@ -184,7 +191,44 @@ def nnls(E, e, maxiter):
                 u[:] = s
                 break
             _interpolate(u, s, passive, tol)
-        w = E.T @ (e - E @ u)
+        w = matvec(E.T, e - matvec(E, u))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _row_norms(A):
+    """``(r,)`` the Euclidean norm of each row of A."""
+    out = np.empty(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for e in range(A.shape[1]):
+            acc += A[i, e] * A[i, e]
+        out[i] = math.sqrt(acc)
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def meets(A, b, z):
+    """Whether z meets every row of ``A x >= b`` by :func:`least_change`'s own test.
+
+    Row by row as there (norm, normalised bound minus normalised row times z, to
+    within 1e-12), without building anything: True exactly when ``least_change``
+    would return z unchanged with status 0 at its first test; False also when a
+    row's test is not finite (``least_change`` decides then).
+    """
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for e in range(A.shape[1]):
+            acc += A[i, e] * A[i, e]
+        norm = math.sqrt(acc)
+        if not norm > 1e-9:
+            continue
+        acc = 0.0
+        for e in range(A.shape[1]):
+            acc += A[i, e] / norm * z[e]
+        h = b[i] / norm - acc
+        if not (math.isfinite(h) and h <= 1e-12):
+            return False
+    return True
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -194,15 +238,15 @@ def least_change(A, b, z):
     ``status``: 0 solved, 1 no x meets every row, :data:`LAW_OVERFLOW` the bounds
     overflow.
     """
-    norms = np.sqrt(np.sum(A * A, axis=1))
+    if meets(A, b, z):
+        return z.copy(), 0
+    norms = _row_norms(A)
     use = np.flatnonzero(norms > 1e-9)
     Au = A[use] / norms[use].reshape(-1, 1)
     bu = b[use] / norms[use]
-    h = bu - Au @ z
+    h = bu - matvec(Au, z)
     if not np.all(np.isfinite(h)):
         return z.copy(), LAW_OVERFLOW
-    if not np.any(h > 1e-12):
-        return z.copy(), 0
     k, scale = z.size, np.max(np.abs(h))
     E = np.empty((k + 1, use.size))
     E[:k] = Au.T
@@ -210,11 +254,11 @@ def least_change(A, b, z):
     e = np.zeros(k + 1)
     e[k] = 1.0
     u, ok = nnls(E, e, 3 * use.size)
-    r = E @ u - e
+    r = matvec(E, u) - e
     if not ok or abs(r[k]) < 1e-9:
         return z.copy(), 1
     x = z - scale * (r[:k] / r[k])
-    if np.any(Au @ x < bu - 1e-7 * (1.0 + np.abs(bu))):
+    if np.any(matvec(Au, x) < bu - 1e-7 * (1.0 + np.abs(bu))):
         return z.copy(), 1
     return x, 0
 
@@ -242,7 +286,7 @@ def soft_change(H, c, S, sb, w, z):
         x0 = np.zeros(k)
     norms = np.maximum(np.sqrt(np.sum(S * S, axis=1)), 1e-300)
     Su, su = S / norms.reshape(-1, 1), sb / norms
-    gap = np.maximum(su - Su @ x0, 0.0) + GIVE
+    gap = np.maximum(su - matvec(Su, x0), 0.0) + GIVE
     M = np.zeros((H.shape[0] + r, k + r))
     M[: H.shape[0], :k] = H
     M[H.shape[0] :, :k] = Su
@@ -284,7 +328,7 @@ def _pinv(J):
     elsewhere, near a singularity, the SVD with ``kinematics.pinv``'s rank tolerance.
     """
     m = J.shape[0]
-    G = J @ J.T
+    G = matmul(J, J.T)
     Lc = np.zeros((m, m))
     top = 0.0
     for a in range(m):
@@ -327,7 +371,7 @@ def hand_part(q, linear, p_d, R_d, prob, sc):
     Jp = _pinv(Jn)
     for a in range(m):  # dr_nd = dr_d + K_p (r_d - r), dr_d's angular rows 0
         r[a] = (linear[prob.rows[a]] if prob.rows[a] < 3 else 0.0) - prob.K_p * r[a]
-    return Jp @ r, np.eye(n) - Jp @ Jn
+    return matvec(Jp, r), np.eye(n) - matmul(Jp, Jn)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -347,40 +391,115 @@ def frames_at(q, prob):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def potentials(fr, prob):
-    """``(L,)`` link potentials ``phi_i`` of the configuration whose frames are ``fr``."""
+def distances(fr, prob):
+    """``(L,)`` link distances [m] of the configuration whose frames are ``fr``."""
     d = np.empty(prob.n_links)
     link_distances(prob, fr.Rw, fr.pw, distance_scratch(), d)
+    return d
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def potentials(fr, prob):
+    """``(L,)`` link potentials ``phi_i`` of the configuration whose frames are ``fr``."""
+    d = distances(fr, prob)
     for i in range(d.size):
         d[i] = _potential(d[i], prob.d_s)
     return d
 
 
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _reach(fr, cc, j, prob):
+    """The most a point of capsule ``cc`` moves per unit of joint j [m/rad, m/m] (0: j beyond it).
+
+    A step of revolute joint j turns everything from frame j on about its axis: a
+    point at rho from the axis moves ``2 rho sin(delta / 2) <= rho delta``, and on the
+    segment rho is largest at an end (a distance to a line is convex along it).
+    """
+    f = prob.cap_joint[cc] - 1
+    if j > f:
+        return 0.0
+    a0, a1, a2 = fr.aw[j, 0], fr.aw[j, 1], fr.aw[j, 2]
+    na = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    if prob.prismatic[j]:
+        return na
+    best = 0.0
+    for end in (prob.cap_a, prob.cap_b):
+        e0, e1, e2 = end[cc, 0], end[cc, 1], end[cc, 2]
+        R, p, o = fr.Rw[f], fr.pw[f], fr.pw[j]
+        r0 = p[0] - o[0] + R[0, 0] * e0 + R[0, 1] * e1 + R[0, 2] * e2
+        r1 = p[1] - o[1] + R[1, 0] * e0 + R[1, 1] * e1 + R[1, 2] * e2
+        r2 = p[2] - o[2] + R[2, 0] * e0 + R[2, 1] * e1 + R[2, 2] * e2
+        c0, c1, c2 = r1 * a2 - r2 * a1, r2 * a0 - r0 * a2, r0 * a1 - r1 * a0
+        best = max(best, math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / na)
+    return best
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def potential_gradient(q, links, prob):
+def gradient_bound(fr, i, d_i, vm, prob):
+    """An upper bound of ``|G_i| . vm`` for link i at distance ``d_i`` [m], without G_i.
+
+    A link's signed distance is a minimum of capsule distances, each 1-Lipschitz in
+    the capsule's points, so a step h of joint j changes it by at most
+    ``Delta_j = rho_j h`` (:func:`_reach`, the largest over the link's capsules); on
+    ``[d_i - Delta_j, d_i + Delta_j]`` the potential's slope is at most
+    ``2000 (d_s - max(d_i - Delta_j, -1)) / d_s^2`` (:func:`_potential`), so the
+    central difference of joint j is at most ``rho_j`` times that. NaN: no bound.
+    """
+    total = 0.0
+    for j in range(vm.size):
+        rho = 0.0
+        for cc in range(prob.cap_joint.size):
+            if prob.cap_link[cc] == i:
+                rho = max(rho, _reach(fr, cc, j, prob))
+        low = max(d_i - rho * prob.h, -1.0)
+        total += vm[j] * rho * 2000.0 * max(prob.d_s - low, 0.0) / (prob.d_s * prob.d_s)
+    return total
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def potential_gradient(q, fr0, links, prob):
     """``(L, n)``: ``dphi_i/dq`` of the ``links`` (central differences, step h; 0 elsewhere).
 
     As ``Controller.potential_gradient`` on those rows: a joint beyond every capsule
     of a link leaves its distance unchanged, so its column is 0 without a look.
+    ``fr0`` holds the frames at q (:func:`frames_at`): a step of joint j recomputes
+    the frames from j to the last capsule's only (:func:`chain_joint_frames`; the
+    frames before j are q's, the same bits as the whole chain's at the step).
     """
     n, L = q.size, prob.n_links
-    fr, ds = frames_scratch(n), distance_scratch()
     last = 0
     for cc in range(prob.cap_joint.size):
         if links[prob.cap_link[cc]]:
             last = max(last, prob.cap_joint[cc])
+    last = min(n, last)
     G = np.zeros((L, n))
+    if last == 0:
+        return G
+    fr, ds = frames_scratch(n), distance_scratch()
+    fr.Rw[:last] = fr0.Rw[:last]
+    fr.pw[:last] = fr0.pw[:last]
     d, x = np.empty(L), q.copy()
-    for j in range(min(n, last)):
+    for j in range(last):
         for sign in (1.0, -1.0):
             x[j] = q[j] + sign * prob.h
-            chain_frames(x, prob, fr)
+            chain_joint_frames(x, j, last, prob, fr)
             some_link_distances(prob, fr.Rw, fr.pw, ds, links, d)
             for i in range(L):
                 if links[i]:
                     G[i, j] += sign * _potential(d[i], prob.d_s)
         x[j] = q[j]
+        fr.Rw[j] = fr0.Rw[j]  # the next joint's steps start from q's frame j
+        fr.pw[j] = fr0.pw[j]
     return G / (2.0 * prob.h)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
+def bound_implies(rate, bound):
+    """Whether ``rate < -|G_i| . vm`` follows from ``bound >= |G_i| . vm`` [1/s].
+
+    With a margin for the central differences' rounding (relative 1e-6, absolute 1e-9).
+    """
+    return rate < -(1.0 + 1e-6) * bound - 1e-9
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -391,21 +510,31 @@ def potential_rows(q, fr, P, dq_task, vm, prob):
 
     A row that every joint speed within ``vm`` [rad/s] meets is left out: under the
     speed rows it cannot bind (``|G_i . dq| <= |G_i| . vm``), so the programme's
-    solution is the same.
+    solution is the same. Where :func:`gradient_bound` already shows it, the row's
+    gradient is not computed (the other rows' are the same bits: a link's central
+    differences do not depend on which other links are asked for).
     """
     k = prob.red.size
     if prob.K_s == 0.0:
         return np.zeros((0, k)), np.zeros(0), np.zeros(0)
-    phi = potentials(fr, prob)
-    inside = np.flatnonzero(phi < 0.0)
+    d = distances(fr, prob)
+    phi = np.empty(d.size)
+    for i in range(d.size):
+        phi[i] = _potential(d[i], prob.d_s)
+    rows = phi < 0.0
+    for i in range(d.size):  # rows the bound already shows the speed limits imply
+        if rows[i]:
+            rate = -prob.K_s * (phi[i] - prob.phi_m)
+            rows[i] = not bound_implies(rate, gradient_bound(fr, i, d[i], vm, prob))
+    inside = np.flatnonzero(rows)
     if inside.size == 0:
         return np.zeros((0, k)), np.zeros(0), np.zeros(0)
-    G = np.ascontiguousarray(potential_gradient(q, phi < 0.0, prob)[inside])
+    G = np.ascontiguousarray(potential_gradient(q, fr, rows, prob)[inside])
     rate = -prob.K_s * (phi[inside] - prob.phi_m)
-    keep = np.flatnonzero(rate >= -(np.abs(G) @ vm))  # else the speed limits imply the row
+    keep = np.flatnonzero(rate >= -matvec(np.abs(G), vm))  # else the speed limits imply the row
     G = np.ascontiguousarray(G[keep])
-    A = np.ascontiguousarray((G @ P)[:, prob.red])
-    return A, rate[keep], G @ dq_task
+    A = np.ascontiguousarray(matmul(G, P)[:, prob.red])
+    return A, rate[keep], matvec(G, dq_task)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -464,6 +593,9 @@ def barrier_change(q, fr, v, P, dq_task, prob):
         status |= LAW_LIMIT
     if status:
         return v[red].copy(), status
+    z = np.ascontiguousarray(v[red])
+    if meets(H, c, z) and meets(pA, prate - phand, z) and meets(lA, lrate - lhand, z):
+        return z, 0  # soft_change's first test: the full rows imply the holding ones
     S = np.vstack((pA, lA, pA, lA))
     hold_p, hold_l = np.minimum(prate, 0.0) - phand, np.minimum(lrate, 0.0) - lhand
     sb = np.concatenate((hold_p, hold_l, prate - phand, lrate - lhand))
@@ -474,7 +606,7 @@ def barrier_change(q, fr, v, P, dq_task, prob):
             np.full(prate.size + lrate.size, PUSH_WEIGHT),
         )
     )
-    return soft_change(H, c, S, sb, w, np.ascontiguousarray(v[red]))
+    return soft_change(H, c, S, sb, w, z)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -500,10 +632,10 @@ def control_law(q, q_ref, linear, p_d, R_d, prob, dq_task, dq_null):
     E = np.zeros(n)
     E[prob.red] = 1.0
     v = prob.K_v * E * (q_ref - q)
-    v = v * _null_speed_scale(dt, P @ v, prob.vmax)
+    v = v * _null_speed_scale(dt, matvec(P, v), prob.vmax)
     vz, status = barrier_change(q, sc.fr, v, P, dt, prob)
     v[prob.red] = vz
-    dq_null[:] = P @ v
+    dq_null[:] = matvec(P, v)
     return status
 
 

@@ -89,14 +89,16 @@ def _joint_placement(j, R_par, p_par, Rw, pw, R0):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
-def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, tips, R0, rot):
-    """Joint frames ``Rw, pw``, world joint axes ``aw`` and link tips ``tips`` at ``q`` [rad].
+def joint_frames(q, start, stop, R_par, p_par, axis, prismatic, Rw, pw, aw, R0, rot):
+    """Joint frames ``Rw, pw`` and world axes ``aw`` of joints ``start .. stop - 1`` at ``q`` [rad].
 
     ``R_j = R_{j-1} R_par_j Rot(axis_j, q_j)``, ``p_j = p_{j-1} + R_{j-1} p_par_j``
-    (+ the axis times q_j [m] for a prismatic joint). ``R0`` and ``rot`` are (3, 3) scratch.
+    (+ the axis times q_j [m] for a prismatic joint): frame ``start - 1`` is read as
+    it stands, so a change of ``q[start:]`` needs only this range again (the same
+    operations as the whole chain's, hence the same bits). ``R0`` and ``rot`` are
+    (3, 3) scratch.
     """
-    n = q.shape[0]
-    for j in range(n):
+    for j in range(start, stop):
         _joint_placement(j, R_par, p_par, Rw, pw, R0)
         u0, u1, u2 = axis[j, 0], axis[j, 1], axis[j, 2]
         for r in range(3):
@@ -111,6 +113,17 @@ def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, 
             for r in range(3):
                 for c in range(3):
                     Rw[j, r, c] = R0[r, 0] * rot[0, c] + R0[r, 1] * rot[1, c] + R0[r, 2] * rot[2, c]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
+def forward_kinematics(q, R_par, p_par, axis, prismatic, tip_local, Rw, pw, aw, tips, R0, rot):
+    """Joint frames ``Rw, pw``, world joint axes ``aw`` and link tips ``tips`` at ``q`` [rad].
+
+    :func:`joint_frames` of the whole chain, then each tip ``p_i + R_i tip_local_i``.
+    ``R0`` and ``rot`` are (3, 3) scratch.
+    """
+    n = q.shape[0]
+    joint_frames(q, 0, n, R_par, p_par, axis, prismatic, Rw, pw, aw, R0, rot)
     for i in range(n):
         for r in range(3):
             tips[i, r] = (
@@ -138,6 +151,15 @@ def chain_frames(q, chain, fr):
         fr.R0,
         fr.rot,
     )
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
+def chain_joint_frames(q, start, stop, chain, fr):
+    """:func:`joint_frames` ``start .. stop - 1`` of ``chain`` into ``fr`` (its tips untouched)."""
+    joint_frames(
+        q, start, stop, chain.R_par, chain.p_par, chain.axis, chain.prismatic,
+        fr.Rw, fr.pw, fr.aw, fr.R0, fr.rot,
+    )  # fmt: skip
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)

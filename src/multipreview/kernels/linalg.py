@@ -178,3 +178,35 @@ def two_column_singular_values(B, sig):
     s1 = math.sqrt(0.5 * (a + b) + math.sqrt(half * half + c * c))
     sig[0] = s1
     sig[1] = wedge / s1 if s1 > 0.0 else 0.0
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def matmul(A, B):
+    """``A @ B`` of small 2-D arrays by loops (any strides; no BLAS call).
+
+    The sums run over the inner index in order, so a kernel can repeat one of these
+    products' rows exactly (``kernels.control.meets`` repeats ``least_change``'s
+    test); BLAS sums in an order of its own. At the control law's sizes (at most
+    14 x 7) the loops cost what the BLAS calls did (the law's step in the loop:
+    45.4 against 45.9 us, one run each, 2026-12-15).
+    """
+    m, k, n = A.shape[0], A.shape[1], B.shape[1]
+    out = np.zeros((m, n))
+    for i in range(m):
+        for e in range(k):
+            a = A[i, e]
+            for j in range(n):
+                out[i, j] += a * B[e, j]
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def matvec(A, x):
+    """``A @ x`` of a small 2-D array and a vector by loops (as :func:`matmul`)."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for e in range(A.shape[1]):
+            acc += A[i, e] * x[e]
+        out[i] = acc
+    return out
