@@ -9,6 +9,11 @@ and the joint-limit barrier (soft, by weight). The least-distance programmes are
 solved by Lawson and Hanson's reduction to non-negative least squares, with their
 NNLS active-set method (Solving Least Squares Problems, ch. 23; scipy's ``nnls``
 is the same method).
+
+Two shortcuts change no result: where the attraction already meets every row,
+:func:`meets` says so before any row is stacked (``least_change``'s own first test,
+row by row), and a link whose row the speed limits imply by :func:`gradient_bound`
+(a Lipschitz bound from its capsules' reach) gets no central differences.
 """
 
 from __future__ import annotations
