@@ -217,6 +217,40 @@ def test_meets_is_least_changes_first_test():
         assert not K.meets(A, b, z) and K.least_change(A, b, z)[1] == K.LAW_OVERFLOW
 
 
+def _capsule_ends(q, cc, prob):
+    """The world positions [m] of capsule cc's two ends at q."""
+    fr = K.frames_at(q, prob)
+    f = prob.cap_joint[cc] - 1
+    return [fr.pw[f] + fr.Rw[f] @ e[cc] for e in (prob.cap_a, prob.cap_b)]
+
+
+def test_a_capsules_reach_is_its_ends_top_speed():
+    """``_reach`` of capsule cc from joint j is the larger speed of its two ends [m/s]
+    when joint j turns at 1 rad/s (central differences of the ends' positions), 0 for a
+    joint beyond the capsule's frame; on the three robots at random configurations."""
+    for name in sorted(SCENES):
+        scen = load_scenario(SCENES[name])
+        law = CompiledLaw(scen.controller("NoPreview").field, scen.controller("NoPreview").gains)
+        prob, n, rng = law.problem, scen.robot.nq, np.random.default_rng(13)
+        lo, hi = scen.robot.lower, scen.robot.upper
+
+        for q in rng.uniform(np.maximum(lo, -3), np.minimum(hi, 3), (5, n)):
+            fr = K.frames_at(q, prob)
+            for cc in range(prob.cap_joint.size):
+                for j in range(n):
+                    step = np.zeros(n)
+                    step[j] = 1e-6
+                    speed = max(
+                        np.linalg.norm(a - b) / 2e-6
+                        for a, b in zip(
+                            _capsule_ends(q + step, cc, prob),
+                            _capsule_ends(q - step, cc, prob),
+                            strict=True,
+                        )
+                    )
+                    assert abs(K._reach(fr, cc, j, prob) - speed) <= 1e-6, (name, cc, j)
+
+
 def test_the_gradient_bound_holds_and_spares_rows_their_gradient():
     """``gradient_bound`` is at least ``|G_i| . vm`` of the central differences, on every
     link inside ``d_s`` of the three robots' states (deep ones too; at its tightest 1.15
