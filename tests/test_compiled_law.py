@@ -211,10 +211,30 @@ def test_meets_is_least_changes_first_test():
             assert status == 0 and np.array_equal(x, z)
             assert np.array_equal(least_change(A, b, z), z)
     assert 50 < met < 350, met
+    A, z = np.array([[3.0, 4.0]]), np.array([0.2, -0.1])  # |A| = 5
+    for miss, want in ((1e-10, False), (5e-13, True), (-1e-10, True)):
+        assert K.meets(A, A @ z + 5.0 * miss, z) == want, miss  # the 1e-12 is least_change's
     A, z = np.eye(2), np.zeros(2)
     for bad in (np.nan, np.inf):
         b = np.array([-1.0, bad])
         assert not K.meets(A, b, z) and K.least_change(A, b, z)[1] == K.LAW_OVERFLOW
+
+
+def _chain(name, prismatic):
+    """``(scenario, law problem)`` of a SCENES entry; with ``prismatic`` its second joint
+    made to slide along its axis [m] (no shipped arm has a prismatic joint)."""
+    scen = load_scenario(SCENES[name])
+    ctrl = scen.controller("NoPreview")
+    prob = CompiledLaw(ctrl.field, ctrl.gains).problem
+    if prismatic:
+        prob = prob._replace(prismatic=np.arange(scen.robot.nq) == 1)
+    return scen, prob
+
+
+def _anywhere(scen, rng, count):
+    """``(count, nq)`` configurations drawn within the joint limits (clipped to +-3)."""
+    lo, hi = np.maximum(scen.robot.lower, -3), np.minimum(scen.robot.upper, 3)
+    return rng.uniform(lo, hi, (count, scen.robot.nq))
 
 
 def _capsule_ends(q, cc, prob):
@@ -224,17 +244,37 @@ def _capsule_ends(q, cc, prob):
     return [fr.pw[f] + fr.Rw[f] @ e[cc] for e in (prob.cap_a, prob.cap_b)]
 
 
+def test_the_gradients_steps_are_the_whole_chains_central_differences():
+    """``potential_gradient`` (frames recomputed from the stepped joint on) equals, bit for
+    bit, central differences of the link potentials with the whole chain's kinematics at
+    ``q +- h e_j``, for random sets of links; also with a prismatic joint (whose frame's
+    origin moves with it), on the three robots."""
+    for name, prismatic in itertools.product(sorted(SCENES), (False, True)):
+        scen, prob = _chain(name, prismatic)
+        n, rng = scen.robot.nq, np.random.default_rng(14)
+        for q in _anywhere(scen, rng, 8):
+            links = rng.random(prob.n_links) < 0.6
+            got = K.potential_gradient(q, K.frames_at(q, prob), links, prob)
+            want = np.zeros_like(got)
+            for j in range(n):
+                for sign in (1.0, -1.0):
+                    x = q.copy()
+                    x[j] += sign * prob.h
+                    want[:, j] += sign * K.potentials(K.frames_at(x, prob), prob)
+            want = np.where(links[:, None], want, 0.0) / (2.0 * prob.h)
+            assert np.array_equal(got, want), (name, prismatic, q)
+
+
 def test_a_capsules_reach_is_its_ends_top_speed():
     """``_reach`` of capsule cc from joint j is the larger speed of its two ends [m/s]
-    when joint j turns at 1 rad/s (central differences of the ends' positions), 0 for a
-    joint beyond the capsule's frame; on the three robots at random configurations."""
-    for name in sorted(SCENES):
-        scen = load_scenario(SCENES[name])
-        law = CompiledLaw(scen.controller("NoPreview").field, scen.controller("NoPreview").gains)
-        prob, n, rng = law.problem, scen.robot.nq, np.random.default_rng(13)
-        lo, hi = scen.robot.lower, scen.robot.upper
+    when joint j moves at 1 rad/s (central differences of the ends' positions), 0 for a
+    joint beyond the capsule's frame; on the three robots at random configurations, and
+    on each with its second joint made prismatic (no shipped arm has one)."""
+    for name, prismatic in itertools.product(sorted(SCENES), (False, True)):
+        scen, prob = _chain(name, prismatic)
+        n, rng = scen.robot.nq, np.random.default_rng(13)
 
-        for q in rng.uniform(np.maximum(lo, -3), np.minimum(hi, 3), (5, n)):
+        for q in _anywhere(scen, rng, 5):
             fr = K.frames_at(q, prob)
             for cc in range(prob.cap_joint.size):
                 for j in range(n):
@@ -252,10 +292,11 @@ def test_a_capsules_reach_is_its_ends_top_speed():
 
 
 def test_the_gradient_bound_holds_and_spares_rows_their_gradient():
-    """``gradient_bound`` is at least ``|G_i| . vm`` of the central differences, on every
-    link inside ``d_s`` of the three robots' states (deep ones too; at its tightest 1.15
-    times it, 2026-12-15), and on the PA10 and the Panda it shows many of the rows the
-    speed limits imply without their gradient."""
+    """``gradient_bound`` (with ``bound_implies``' margin for rounding) is at least
+    ``|G_i| . vm`` of the central differences, on every link inside ``d_s`` of the three
+    robots' states (deep ones too; at its tightest 1.15 times it, 2026-12-15), and on
+    the PA10 and the Panda it shows many of the rows the speed limits imply without
+    their gradient."""
     for name in sorted(SCENES):
         scen = load_scenario(SCENES[name])
         ctrl = scen.controller("NoPreview")
@@ -271,7 +312,7 @@ def test_the_gradient_bound_holds_and_spares_rows_their_gradient():
             for i in np.flatnonzero(phi < 0):
                 bound = K.gradient_bound(fr, i, d[i], vm, law.problem)
                 fd = np.abs(G[i]) @ vm
-                assert bound >= fd, (name, q, i)
+                assert not K.bound_implies(-fd, bound), (name, q, i)  # with its margin
                 rate = -ctrl.gains.K_s * (phi[i] - ctrl.gains.barrier_potential())
                 rows += 1
                 implied += rate < -fd

@@ -199,16 +199,13 @@ def nnls(E, e, maxiter):
         w = matvec(E.T, e - matvec(E, u))
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _row_norms(A):
-    """``(r,)`` the Euclidean norm of each row of A."""
-    out = np.empty(A.shape[0])
-    for i in range(A.shape[0]):
-        acc = 0.0
-        for e in range(A.shape[1]):
-            acc += A[i, e] * A[i, e]
-        out[i] = math.sqrt(acc)
-    return out
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
+def _row_norm(A, i):
+    """The Euclidean norm of row i of A (one loop for :func:`meets` and :func:`least_change`)."""
+    acc = 0.0
+    for e in range(A.shape[1]):
+        acc += A[i, e] * A[i, e]
+    return math.sqrt(acc)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
@@ -221,10 +218,7 @@ def meets(A, b, z):
     row's test is not finite (``least_change`` decides then).
     """
     for i in range(A.shape[0]):
-        acc = 0.0
-        for e in range(A.shape[1]):
-            acc += A[i, e] * A[i, e]
-        norm = math.sqrt(acc)
+        norm = _row_norm(A, i)
         if not norm > 1e-9:
             continue
         acc = 0.0
@@ -245,7 +239,9 @@ def least_change(A, b, z):
     """
     if meets(A, b, z):
         return z.copy(), 0
-    norms = _row_norms(A)
+    norms = np.empty(A.shape[0])
+    for i in range(A.shape[0]):
+        norms[i] = _row_norm(A, i)
     use = np.flatnonzero(norms > 1e-9)
     Au = A[use] / norms[use].reshape(-1, 1)
     bu = b[use] / norms[use]
@@ -404,12 +400,18 @@ def distances(fr, prob):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def link_potentials(d, d_s):
+    """``(L,)`` link potentials ``phi_i`` of the link distances ``d (L,)`` [m]."""
+    phi = np.empty(d.size)
+    for i in range(d.size):
+        phi[i] = _potential(d[i], d_s)
+    return phi
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def potentials(fr, prob):
     """``(L,)`` link potentials ``phi_i`` of the configuration whose frames are ``fr``."""
-    d = distances(fr, prob)
-    for i in range(d.size):
-        d[i] = _potential(d[i], prob.d_s)
-    return d
+    return link_potentials(distances(fr, prob), prob.d_s)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
@@ -502,9 +504,11 @@ def potential_gradient(q, fr0, links, prob):
 def bound_implies(rate, bound):
     """Whether ``rate < -|G_i| . vm`` follows from ``bound >= |G_i| . vm`` [1/s].
 
-    With a margin for the central differences' rounding (relative 1e-6, absolute 1e-9).
+    With a margin for the central differences' rounding, relative 1e-6 and absolute
+    1e-6: a capsule on its joint's axis has a bound of 0 where its differences are
+    rounding, up to 1.3e-9 (pa10-s0-023, link 0; a review's sweep of 137 scenes).
     """
-    return rate < -(1.0 + 1e-6) * bound - 1e-9
+    return rate < -(1.0 + 1e-6) * bound - 1e-6
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -523,19 +527,17 @@ def potential_rows(q, fr, P, dq_task, vm, prob):
     if prob.K_s == 0.0:
         return np.zeros((0, k)), np.zeros(0), np.zeros(0)
     d = distances(fr, prob)
-    phi = np.empty(d.size)
-    for i in range(d.size):
-        phi[i] = _potential(d[i], prob.d_s)
+    phi = link_potentials(d, prob.d_s)
+    rates = -prob.K_s * (phi - prob.phi_m)
     rows = phi < 0.0
     for i in range(d.size):  # rows the bound already shows the speed limits imply
         if rows[i]:
-            rate = -prob.K_s * (phi[i] - prob.phi_m)
-            rows[i] = not bound_implies(rate, gradient_bound(fr, i, d[i], vm, prob))
+            rows[i] = not bound_implies(rates[i], gradient_bound(fr, i, d[i], vm, prob))
     inside = np.flatnonzero(rows)
     if inside.size == 0:
         return np.zeros((0, k)), np.zeros(0), np.zeros(0)
     G = np.ascontiguousarray(potential_gradient(q, fr, rows, prob)[inside])
-    rate = -prob.K_s * (phi[inside] - prob.phi_m)
+    rate = rates[inside]
     keep = np.flatnonzero(rate >= -matvec(np.abs(G), vm))  # else the speed limits imply the row
     G = np.ascontiguousarray(G[keep])
     A = np.ascontiguousarray(matmul(G, P)[:, prob.red])
@@ -599,11 +601,15 @@ def barrier_change(q, fr, v, P, dq_task, prob):
     if status:
         return v[red].copy(), status
     z = np.ascontiguousarray(v[red])
-    if meets(H, c, z) and meets(pA, prate - phand, z) and meets(lA, lrate - lhand, z):
-        return z, 0  # soft_change's first test: the full rows imply the holding ones
-    S = np.vstack((pA, lA, pA, lA))
     hold_p, hold_l = np.minimum(prate, 0.0) - phand, np.minimum(lrate, 0.0) - lhand
-    sb = np.concatenate((hold_p, hold_l, prate - phand, lrate - lhand))
+    full_p, full_l = prate - phand, lrate - lhand
+    if (
+        meets(H, c, z) and meets(pA, full_p, z) and meets(lA, full_l, z)
+        and meets(pA, hold_p, z) and meets(lA, hold_l, z)
+    ):  # fmt: skip
+        return z, 0  # soft_change's first test, block by block: nothing stacked
+    S = np.vstack((pA, lA, pA, lA))
+    sb = np.concatenate((hold_p, hold_l, full_p, full_l))
     w = np.concatenate(
         (
             np.full(prate.size, LINK_WEIGHT),
