@@ -77,8 +77,11 @@ def test_threaded_benchmark_runs():
     assert result["bench"] == "threaded" and len(variants) == 3
     assert variants["control alone"]["previewer_hz"] == 0.0
     assert all(v["previewer_hz"] > 0 for k, v in variants.items() if k != "control alone")
-    for v in variants.values():
+    for k, v in variants.items():
         assert v["ticks"] > 0 and v["control_median_s"] > 0 and 0 <= v["late_share"] <= 1
+        assert v["from_tick_median_s"] >= v["control_median_s"] > 0
+        assert 0 <= v["previewer_states_hz"] <= v["previewer_hz"]
+        assert (v["previewer_states_hz"] > 0) == (k != "control alone")
 
 
 def test_label_check_finds_the_scene_one_start_mislabels():

@@ -683,9 +683,15 @@ def law_handle(problem, path):
     return LawHandle(problem, path)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")  # holds the GIL: see below
 def control_step(q, q_ref, t, dt, handle, dq_task, dq_null):
     """:func:`control_law` with the path's feed-forward taken here; returns the status bits.
+
+    Unlike the other kernels it keeps the GIL for its call (about 12 us): in a thread
+    beside the previewer's, releasing it meant waiting to get it back from the
+    previewer's Python, and that wait was most of the control step's p95
+    (``bench_threaded.py``; the numbers are in the README's "The previewer in a
+    thread").
 
     The hand target is the path's at ``t`` [s] and ``dr_d`` its secant over the period
     ``dt > 0`` [s], ``(r_d(t + dt) - r_d(t)) / dt``, as ``Controller.feed_forward``

@@ -8,11 +8,15 @@ state the control loop gave it, and publishes each answer. The control step
 last published ``q_ref``, with the split's compiled law (Eqs. 27-28 and the
 barriers, :class:`~multipreview.preview.compiled.CompiledLaw`).
 
-Every kernel releases the GIL (``nogil``), the previewer's Python between kernel
-calls does not: the control step can wait for the GIL up to the interpreter's switch
-interval (``sys.getswitchinterval()``, 5 ms by default), which is longer than a
-1 ms period. ``benchmarks/bench_threaded.py`` measures the control step's latency,
-the previewer's rate and the age of ``q_ref`` for two switch intervals.
+The previewer's kernels release the GIL (``nogil``), the previewer's Python between
+kernel calls does not: the control step can wait for the GIL up to the interpreter's
+switch interval (``sys.getswitchinterval()``, 5 ms by default), which is longer than
+a 1 ms period. The control step's own kernel
+(:func:`~multipreview.kernels.control.control_step`) keeps the GIL through its call,
+so that each step waits for it once, not again after the kernel.
+``benchmarks/bench_threaded.py`` measures the control step's latency, the time
+from each tick to its answer, the previewer's rate and the age of ``q_ref`` for two
+switch intervals.
 
 Unlike :class:`SplitPreview`, nothing here is deterministic (the thread's timing
 decides which state each answer is computed on): use it on a real robot or in a
