@@ -208,6 +208,18 @@ def _row_norm(A, i):
     return math.sqrt(acc)
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _row_norms(A):
+    """``(r,)`` the norm of each row of A, by :func:`_row_norm`.
+
+    numpy's row sums (``np.sum(A * A, axis=1)``) add in the same order.
+    """
+    norms = np.empty(A.shape[0])
+    for i in range(A.shape[0]):
+        norms[i] = _row_norm(A, i)
+    return norms
+
+
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def meets(A, b, z):
     """Whether z meets every row of ``A x >= b`` by :func:`least_change`'s own test.
@@ -239,9 +251,7 @@ def least_change(A, b, z):
     """
     if meets(A, b, z):
         return z.copy(), 0
-    norms = np.empty(A.shape[0])
-    for i in range(A.shape[0]):
-        norms[i] = _row_norm(A, i)
+    norms = _row_norms(A)
     use = np.flatnonzero(norms > 1e-9)
     Au = A[use] / norms[use].reshape(-1, 1)
     bu = b[use] / norms[use]
@@ -285,7 +295,7 @@ def soft_change(H, c, S, sb, w, z):
         return x0, status
     if status == 1:
         x0 = np.zeros(k)
-    norms = np.maximum(np.sqrt(np.sum(S * S, axis=1)), 1e-300)
+    norms = np.maximum(_row_norms(S), 1e-300)
     Su, su = S / norms.reshape(-1, 1), sb / norms
     gap = np.maximum(su - matvec(Su, x0), 0.0) + GIVE
     M = np.zeros((H.shape[0] + r, k + r))

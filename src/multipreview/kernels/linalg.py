@@ -186,10 +186,8 @@ def matmul(A, B):
 
     The sums run over the inner index in order, so a kernel can repeat one of these
     products' rows exactly (``kernels.control.meets`` repeats ``least_change``'s
-    test); BLAS sums in an order of its own. At the control law's sizes (a few tens
-    of rows, at most 2 x 7 + a few columns) the loops cost what the BLAS calls did
-    (the law's kernel in the simulated loop: 45.4 against 45.9 us, a scratch timing,
-    one run each, 2026-12-15).
+    test); BLAS sums in an order of its own. Meant for the control law's sizes (a
+    few tens of rows and columns).
     """
     m, k, n = A.shape[0], A.shape[1], B.shape[1]
     out = np.zeros((m, n))

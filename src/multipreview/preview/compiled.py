@@ -25,7 +25,7 @@ check's timing of a move, for both.
 from __future__ import annotations
 
 from enum import IntFlag
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -259,21 +259,8 @@ class CompiledLaw:
             ShapeError: the hand part or a barrier's rows are not finite (as
                 ``Controller.velocities``), or the rows' bounds overflow.
         """
-        n = q.size
-        dq_task, dq_null = np.empty(n), np.empty(n)
-        status = K.control_law(
-            np.ascontiguousarray(q, dtype=float),
-            np.ascontiguousarray(q_ref, dtype=float),
-            np.ascontiguousarray(linear, dtype=float),
-            np.ascontiguousarray(pose[0], dtype=float),
-            np.ascontiguousarray(pose[1], dtype=float),
-            self.problem,
-            dq_task,
-            dq_null,
-        )
-        if status:
-            raise _law_error(LawStatus(status), where, dq_task)
-        return dq_task, dq_null
+        arrays = (q, q_ref, linear, pose[0], pose[1])
+        return _solved(K.control_law, (*map(_floats, arrays), self.problem), where)
 
     def __getstate__(self) -> dict[str, object]:
         """Pickled without the handle (a numba structref); :meth:`__setstate__` rebuilds it."""
@@ -315,16 +302,32 @@ class CompiledLaw:
                 "CompiledLaw.step needs the path's kernel table (a line or segment path "
                 "with a constant orientation); use velocities() with the feed-forward"
             )
-        q = np.ascontiguousarray(q, dtype=float)  # one kernel signature (no compile in a loop)
-        n = q.size
-        dq_task, dq_null = np.empty(n), np.empty(n)
-        status = K.control_step(
-            q, np.ascontiguousarray(q_ref, dtype=float), float(t), float(dt), self.handle,
-            dq_task, dq_null,
-        )  # fmt: skip
-        if status:
-            raise _law_error(LawStatus(status), (name, t), dq_task)
-        return dq_task, dq_null
+        args = (_floats(q), _floats(q_ref), float(t), float(dt), self.handle)
+        return _solved(K.control_step, args, (name, t))
+
+
+def _floats(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``x`` as contiguous float64.
+
+    One kernel signature: a strided or float32 array would compile another in the loop.
+    """
+    return np.ascontiguousarray(x, dtype=float)
+
+
+def _solved(
+    kernel: Any, args: tuple[Any, ...], where: tuple[str, float]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(dq_task, dq_null)`` [rad/s] of a law kernel called with ``args`` then its outputs.
+
+    Raises:
+        ShapeError: the kernel's status bits (:func:`_law_error`, at ``where``).
+    """
+    n = args[0].size
+    dq_task, dq_null = np.empty(n), np.empty(n)
+    status = kernel(*args, dq_task, dq_null)
+    if status:
+        raise _law_error(LawStatus(status), where, dq_task)
+    return dq_task, dq_null
 
 
 def _law_error(
