@@ -150,8 +150,9 @@ class TransitionCheck:
         self.rows = 0
         self.moves: CompiledMoves | None = None
         if moves == "auto" and points is not None and (table := path.table()) is not None:
-            steps = np.radians([self.config.max_step_deg, self.config.min_step_deg])
-            self.moves = CompiledMoves(points, table, self.radii, self.K_v, (*steps, MIN_FRACTION))
+            big, small = np.radians([self.config.max_step_deg, self.config.min_step_deg])
+            steps = (float(big), float(small), MIN_FRACTION)
+            self.moves = CompiledMoves(points, table, self.radii, self.K_v, steps)
 
     def reachable(self, q_a: NDArray[np.float64], q_b: NDArray[np.float64], dt: float) -> bool:
         """Every joint within its speed limit over ``dt`` [s] (all joints: IK branches)."""
