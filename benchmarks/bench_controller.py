@@ -24,6 +24,13 @@ the control step after 1 ms of a busy Python loop each time
 (``control_step_after_1ms_python_median_s``: what the interpreter alone does to the
 caches between two steps).
 
+Sliced: :class:`~multipreview.preview.SlicedPreview` on pa10-paper at a 1 ms
+period, the previewer pausing after ``rows`` chart + S rows a period (64 and 1):
+the whole step's median, p95 and worst (control step, the previewer's slice), the
+periods over 1 ms, the periods a preview spans (the previewer's rate is ``1 /
+(span * period)``), the age of ``q_ref`` and the largest slice (a slice ends after
+the kernel call that reaches ``rows``, so one call's rows bound it from below).
+
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
 
@@ -40,19 +47,26 @@ from _common import arguments, finish, print_table
 from multipreview.kernels.control import control_step
 from multipreview.kinematics import Configuration
 from multipreview.peers import missing_peers, peer_controllers
-from multipreview.preview import CONTROLLERS, ControlState, SplitPreview
+from multipreview.preview import CONTROLLERS, ControlState, SlicedPreview, SplitPreview
 from multipreview.scenario import Scenario, load_scenario
 from multipreview.simulation import SimulationConfig, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 PANDA = ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"
+#: The sliced previewer's control period [s] (1 kHz) and its rows a period.
+SLICED_PERIOD, SLICED_ROWS = 1e-3, (64, 1)
 #: The split's control-step times reported for the Python law too (the A/B).
 SPLIT_KEYS = ("control_step_median_s", "control_step_back_to_back_median_s")
 
 
-def time_controller(scen: Scenario, name: str, duration: float) -> dict[str, Any]:
-    """Median and p95 step [s], steps and chart rows per step of one closed-loop run."""
-    period = scen.simulation.period
+def time_controller(
+    scen: Scenario, name: str, duration: float, period: float | None = None
+) -> dict[str, Any]:
+    """Median and p95 step [s], steps and chart rows per step of one closed-loop run.
+
+    ``period`` [s]: the control period (default the scenario's).
+    """
+    period = period or scen.simulation.period
     rows = []
     for d in (period, duration):  # a warm-up run (the reset, two steps), then the timed run
         ctrl = scen.controller(name)
@@ -92,6 +106,28 @@ def time_split(scen: Scenario, multi_p95: float, duration: float, law: str) -> d
         "previewer_hz_measured": 1.0 / float(np.median(ctrl.previewer_seconds)),
         "q_ref_age_s": [delay * period, (2 * delay - 1) * period],
         "rows_per_step": res["rows"],
+    }
+
+
+def time_sliced(scen: Scenario, rows: int, duration: float) -> dict[str, Any]:
+    """The sliced previewer at a 1 ms period: the whole step's times, the previews' spans."""
+    res = time_controller(scen, f"SlicedPreview@sliced.rows={rows}", duration, SLICED_PERIOD)
+    ctrl, step = res["controller"], res["step_time"]
+    assert isinstance(ctrl, SlicedPreview)
+    span = float(np.median(np.diff(ctrl.cycle_starts)))  # periods from one start to the next
+    return {
+        "rows": rows,
+        "period_s": SLICED_PERIOD,
+        "step_median_s": float(np.median(step)),
+        "step_p95_s": float(np.percentile(step, 95)),
+        "step_max_s": float(step.max()),
+        "periods_over_period": int(np.sum(step > SLICED_PERIOD)),
+        "steps": int(step.size),
+        "preview_periods_median": span,
+        "previewer_hz": 1.0 / (span * SLICED_PERIOD),
+        "q_ref_age_median_s": float(np.median(ctrl.ages)) * SLICED_PERIOD,
+        "q_ref_age_max_s": float(max(ctrl.ages)) * SLICED_PERIOD,
+        "slice_rows_max": max(ctrl.slice_rows),
     }
 
 
@@ -144,6 +180,16 @@ def _row(scen: Scenario, name: str, r: dict[str, Any]) -> list[str]:
     ]  # fmt: skip
 
 
+def _sliced_row(r: dict[str, Any]) -> list[str]:
+    return [
+        str(r["rows"]), f"{r['step_median_s'] * 1e3:.3f}", f"{r['step_p95_s'] * 1e3:.3f}",
+        f"{r['step_max_s'] * 1e3:.3f}", f"{r['periods_over_period']}/{r['steps']}",
+        f"{r['preview_periods_median']:g}", f"{r['previewer_hz']:.0f}",
+        f"{r['q_ref_age_median_s'] * 1e3:.0f}/{r['q_ref_age_max_s'] * 1e3:.0f}",
+        str(r["slice_rows_max"]),
+    ]  # fmt: skip
+
+
 def main() -> None:
     args = arguments(__doc__, "a short run, no Panda (tests)", duration=3.0)
     duration = 0.2 if args.quick else args.duration
@@ -163,6 +209,13 @@ def main() -> None:
         print(f"split: {key} = {value}")
     for key in SPLIT_KEYS:
         print(f"split, Python law: {key} = {python_law[key]}")
+    sliced = [time_sliced(scenes[0], rows, split_duration) for rows in SLICED_ROWS]
+    print_table(
+        f"Sliced previewer ({split_duration:g} s at 1 ms on pa10-paper: the whole step)",
+        ["rows/period", "median ms", "p95 ms", "max ms", "over 1 ms", "preview periods",
+         "previewer Hz", "q_ref age median/max ms", "slice rows max"],
+        [_sliced_row(r) for r in sliced],
+    )  # fmt: skip
     result: dict[str, Any] = {
         "bench": "controller",
         "scenario": "pa10-paper",
@@ -171,6 +224,7 @@ def main() -> None:
         "rows_per_step": {n: r["rows"] for n, r in pa10.items() if n in CONTROLLERS},
         "split": split,
         "split_python_law": {k: python_law[k] for k in SPLIT_KEYS},
+        "sliced": sliced,
         "missing_peers": missing_peers(),
     }
     if not args.quick:

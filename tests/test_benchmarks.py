@@ -40,6 +40,14 @@ def test_controller_benchmark_runs():
     # the delay comes from the synchronous step's p95, so the schedule is no faster
     # than the previewer runs (its median)
     assert split["previewer_hz"] <= split["previewer_hz_measured"]
+    sliced = {r["rows"]: r for r in result["sliced"]}
+    assert set(sliced) == {64, 1} and all(r["period_s"] == 1e-3 for r in sliced.values())
+    for r in sliced.values():  # a preview spans periods; its answer is older than one
+        assert r["preview_periods_median"] > 1 and r["q_ref_age_max_s"] > r["period_s"]
+        assert r["previewer_hz"] == pytest.approx(1 / (r["preview_periods_median"] * 1e-3))
+        assert 0 < r["step_median_s"] <= r["step_p95_s"] <= r["step_max_s"]
+    # fewer rows a period: a preview spans more periods
+    assert sliced[1]["preview_periods_median"] > sliced[64]["preview_periods_median"]
 
 
 def test_step_profile_splits_the_whole_step():

@@ -130,6 +130,32 @@ def test_a_sweep_takes_controller_variants(scenes, tmp_path):
         make_jobs(scenes, ["MultiPreview@preview.blnd=mean"], [0])
 
 
+def test_a_run_name_can_set_the_simulations_period(scenes, tmp_path):
+    """``@simulation.period=`` runs the controller at that period; its rows keep the name."""
+    from multipreview.scenario import ScenarioError, load_scenario, run_variant
+    from multipreview.simulation import SimulationConfig, simulate
+    from multipreview.suite import SuiteError
+    from multipreview.suite.sweep import make_jobs, run_one
+
+    name = "NoPreview@no_preview.gain=0.5@simulation.period=0.005"
+    own, config = run_variant(name, SimulationConfig(duration=0.3))
+    assert own == "NoPreview@no_preview.gain=0.5"
+    assert config == SimulationConfig(period=0.005, duration=0.3)
+    row = run_one(scenes[0], name, 0, 0.3)
+    scen = load_scenario(scenes[0])
+    run = simulate(scen, scen.controller(own), SimulationConfig(period=0.005, duration=0.3))
+    assert not row["error"] and row["mean_S_full"] == run.summary()["mean_S_full"]
+    at_10ms = run_one(scenes[0], own, 0, 0.3)
+    assert at_10ms["mean_S_full"] != row["mean_S_full"]  # the period did change
+    for bad, match in [("simulation.perod=1", r"unknown key\(s\) 'perod'.*period"),
+                       ("simulation.period=0", r"period: must be in \(0, 1\]"),
+                       ("simulation.duration=1", r"unknown key\(s\) 'duration'")]:  # fmt: skip
+        with pytest.raises(ScenarioError, match=match):
+            run_variant(f"NoPreview@{bad}", SimulationConfig())
+        with pytest.raises(SuiteError, match=match):  # before any run
+            make_jobs(scenes, [f"NoPreview@{bad}"], [0])
+
+
 def test_sweep_json_records_a_file_once_however_it_is_spelt(tmp_path, monkeypatch):
     from multipreview.suite.sweep import _record_inputs, sweep_inputs
 

@@ -9,7 +9,7 @@ reference all go through :class:`ChartField`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import numba
@@ -47,6 +47,26 @@ def fused_rows(evaluator: Evaluator) -> bool:
         and isinstance(evaluator, FastEvaluator)
         and evaluator.n_links < 8
     )
+
+
+class WorkCounter:
+    """Chart + S rows solved, shared by a field and the fields made from it.
+
+    Attributes:
+        rows: the rows solved so far.
+        watcher: called with the new count after every change (None: nobody
+            watches); the sliced previewer pauses in it (:class:`SlicedPreview`).
+    """
+
+    def __init__(self) -> None:
+        self.rows = 0
+        self.watcher: Callable[[int], None] | None = None
+
+    def set(self, rows: int) -> None:
+        """Record the new count, then tell the watcher."""
+        self.rows = int(rows)
+        if self.watcher is not None:
+            self.watcher(self.rows)
 
 
 class ChartSolution(NamedTuple):
@@ -98,6 +118,7 @@ class ChartField:
         evaluations: chart rows solved so far, by this field and by every field made
             from it with :meth:`with_iterations` or :meth:`unfused` (one shared work
             counter).
+        work: that shared counter (:class:`WorkCounter`).
         fused: whether :meth:`solve` may take the fused kernel pass (see there).
     """
 
@@ -130,16 +151,17 @@ class ChartField:
         self.evaluator = evaluator
         self.fast = FastChart(chart, threads=threads, max_iterations=ik_iterations)
         self.fused = True
-        self._work = [0]  # shared with the fields of with_iterations and unfused
+        #: shared with the fields of with_iterations and unfused
+        self.work = WorkCounter()
 
     @property
     def evaluations(self) -> int:
         """Chart rows solved so far (this field's and its :meth:`with_iterations` fields')."""
-        return self._work[0]
+        return self.work.rows
 
     @evaluations.setter
     def evaluations(self, value: int) -> None:
-        self._work[0] = int(value)
+        self.work.set(value)
 
     @property
     def robot(self) -> Robot:
@@ -159,7 +181,7 @@ class ChartField:
     def with_iterations(self, ik_iterations: int) -> ChartField:
         """The same field (same evaluator and work counter) with another Newton cap."""
         other = ChartField(self.chart, self.evaluator, ik_iterations, self.fast.threads)
-        other._work, other.fused = self._work, self.fused
+        other.work, other.fused = self.work, self.fused
         return other
 
     def unfused(self) -> ChartField:

@@ -55,7 +55,12 @@ from multipreview.ga import GAConfig
 from multipreview.kinematics import TaskSpace
 from multipreview.path import HandPath, LinePath, PathError, parse_path
 from multipreview.preview import OPTION_TABLES, Controller, ControllerSettings, Gains
-from multipreview.preview.registry import available_controllers, missing_hint, split_variant
+from multipreview.preview.registry import (
+    VARIANT_MARK,
+    available_controllers,
+    missing_hint,
+    split_variant,
+)
 from multipreview.robot import MESH_MODES, Robot, data_dir, load_robot
 from multipreview.scene import Scene, builtin_scenes, load_scene
 from multipreview.simulation.config import SimulationConfig
@@ -305,6 +310,39 @@ def with_overrides(
         else:
             settings = dataclasses.replace(settings, options={**settings.options, table: new})
     return settings
+
+
+#: A sweep's controller setting that is the simulation's: ``NAME@simulation.period=0.001``.
+SIMULATION_SETTING = "simulation."
+
+
+def run_variant(name: str, config: SimulationConfig) -> tuple[str, SimulationConfig]:
+    """A run's name split into the controller's and the simulation's settings.
+
+    ``"SlicedPreview@sliced.rows=64@simulation.period=0.001"`` gives
+    ``"SlicedPreview@sliced.rows=64"`` and ``config`` with a 1 ms period: a sweep runs
+    a controller at another period (or tracking tolerance) than the scenario's, and
+    its rows are told apart by the name. The duration is the sweep's.
+
+    Raises:
+        ScenarioError: a simulation setting not of the form ``key=value``, an unknown
+            key (the valid ones listed) or a bad value.
+    """
+    base, settings = split_variant(name)
+    own = [s for s in settings if not s.startswith(SIMULATION_SETTING)]
+    values = {"period": config.period, "tracking_tolerance": config.tracking_tolerance}
+    for item in settings:
+        if item.startswith(SIMULATION_SETTING):
+            key, eq, text = item.removeprefix(SIMULATION_SETTING).partition("=")
+            if not eq:
+                raise ScenarioError(f"run {name!r}: {item!r} is not simulation.key=value")
+            values[key] = _override_value(text)
+    try:
+        where = f"run {name!r}: [simulation]"
+        new = from_table(SimulationConfig, values, where, duration=config.duration)
+    except ConfigError as exc:
+        raise ScenarioError(str(exc)) from exc
+    return VARIANT_MARK.join([base, *own]), new
 
 
 def _text_list(value: Any, where: str) -> tuple[str, ...]:

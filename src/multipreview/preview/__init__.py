@@ -16,6 +16,7 @@ from multipreview.preview.global_reference import (
 )
 from multipreview.preview.multi_preview import MultiPreview, PreviewConfig, SinglePreview
 from multipreview.preview.no_preview import NoPreview, NoPreviewConfig
+from multipreview.preview.sliced import SlicedConfig, SlicedPreview
 from multipreview.preview.split import SplitConfig, SplitPreview
 
 #: The controllers of ``multipreview compare``, by name.
@@ -24,7 +25,9 @@ CONTROLLERS: dict[str, type[Controller]] = {
 }
 
 #: Controllers built from those above, by name: run by name, not by default.
-VARIANT_CONTROLLERS: dict[str, type[Controller]] = {SplitPreview.name: SplitPreview}
+VARIANT_CONTROLLERS: dict[str, type[Controller]] = {
+    c.name: c for c in (SplitPreview, SlicedPreview)
+}
 
 #: The ``[controller.NAME]`` tables of a scenario file and the settings each holds.
 OPTION_TABLES: dict[str, type] = {
@@ -32,6 +35,7 @@ OPTION_TABLES: dict[str, type] = {
     "preview": PreviewConfig,
     "global": GlobalConfig,
     "split": SplitConfig,
+    "sliced": SlicedConfig,
     **PEER_OPTION_TABLES,
 }
 
@@ -52,6 +56,8 @@ __all__ = [
     "NoPreviewConfig",
     "PreviewConfig",
     "SinglePreview",
+    "SlicedConfig",
+    "SlicedPreview",
     "SplitConfig",
     "SplitPreview",
     "plan_global",

@@ -183,6 +183,10 @@ class SplitPreview(Controller):
             self._pending = self.previewer.reference(state)
             self.previewer_seconds.append(time.perf_counter() - t0)
             self.previewer_periods.append(n)
+        return self.published_output(state)
+
+    def published_output(self, state: ControlState) -> ControlOutput:
+        """A copy of the published answer; a fallback's local reference taken at ``state``."""
         assert self._published is not None
         out = dataclasses.replace(self._published)
         if out.fallback:  # the local method's reference is relative to q: take it now

@@ -49,10 +49,13 @@ def run_one(
     Args:
         scenario_file: the scenario TOML (or a shipped name).
         controller: a name of :func:`multipreview.preview.registry.available_controllers`
-            (ours, and the peers when their extra is installed).
+            (ours, and the peers when their extra is installed), ``@simulation.period=``
+            or ``@simulation.tracking_tolerance=`` settings in it the simulation's
+            (:func:`multipreview.scenario.run_variant`).
         seed: the GA seed (the scenario's ``[ga]`` seed replaced).
         duration: simulated time [s] (default: the scenario's ``[simulation]``, else the
-            path's); the period and tracking tolerance are the scenario's.
+            path's); the period and tracking tolerance are the scenario's unless the
+            name sets them.
     """
     import dataclasses
 
@@ -60,13 +63,13 @@ def run_one(
     row: dict[str, Any] = {"scenario": scenario_stem(scenario_file), "robot": "",
                            "controller": controller, "seed": seed, "error": ""}  # fmt: skip
     try:
-        from multipreview.scenario import load_scenario
+        from multipreview.scenario import load_scenario, run_variant
         from multipreview.simulation import simulate
 
         scen = load_scenario(scenario_file)
         row["robot"] = scen.robot.name
-        ctrl = scen.controller(controller, seed=seed)
-        config = scen.simulation
+        name, config = run_variant(controller, scen.simulation)
+        ctrl = scen.controller(name, seed=seed)
         if duration is not None:
             config = dataclasses.replace(config, duration=duration)
         run = simulate(scen, ctrl, config)
@@ -112,11 +115,13 @@ def _check_variants(controllers: Sequence[str]) -> None:
     """
     from multipreview.preview import ControllerSettings
     from multipreview.preview.registry import split_variant
-    from multipreview.scenario import ScenarioError, with_overrides
+    from multipreview.scenario import ScenarioError, run_variant, with_overrides
+    from multipreview.simulation import SimulationConfig
 
     for name in controllers:
         try:
-            with_overrides(ControllerSettings(), split_variant(name)[1], name)
+            own, _ = run_variant(name, SimulationConfig())
+            with_overrides(ControllerSettings(), split_variant(own)[1], name)
         except ScenarioError as exc:
             raise SuiteError(str(exc)) from exc
 
