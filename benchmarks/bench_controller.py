@@ -28,7 +28,9 @@ Sliced: :class:`~multipreview.preview.SlicedPreview` on pa10-paper at a 1 ms
 period, the previewer pausing after ``rows`` chart + S rows a period (64 and 1):
 the whole step's median, p95 and worst (control step, the previewer's slice), the
 periods over 1 ms, the periods a preview spans (the previewer's rate is ``1 /
-(span * period)``), the age of ``q_ref`` and the largest slice (a slice ends after
+(span * period)``, in simulated time), the run's step time per preview started
+(against the synchronous step: what slicing adds), the age of ``q_ref`` and the
+largest slice (a slice ends after
 the kernel call that reaches ``rows``, so one call's rows bound it from below).
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
@@ -121,6 +123,9 @@ def time_sliced(scen: Scenario, rows: int, duration: float) -> dict[str, Any]:
         "step_median_s": float(np.median(step)),
         "step_p95_s": float(np.percentile(step, 95)),
         "step_max_s": float(step.max()),
+        "step_mean_s": float(step.mean()),
+        # the whole run's step time per preview started (control steps included)
+        "seconds_per_preview": float(step.sum()) / len(ctrl.cycle_starts),
         "periods_over_period": int(np.sum(step > SLICED_PERIOD)),
         "steps": int(step.size),
         "preview_periods_median": span,
@@ -182,9 +187,10 @@ def _row(scen: Scenario, name: str, r: dict[str, Any]) -> list[str]:
 
 def _sliced_row(r: dict[str, Any]) -> list[str]:
     return [
-        str(r["rows"]), f"{r['step_median_s'] * 1e3:.3f}", f"{r['step_p95_s'] * 1e3:.3f}",
-        f"{r['step_max_s'] * 1e3:.3f}", f"{r['periods_over_period']}/{r['steps']}",
-        f"{r['preview_periods_median']:g}", f"{r['previewer_hz']:.0f}",
+        str(r["rows"]), f"{r['step_median_s'] * 1e3:.3f}", f"{r['step_mean_s'] * 1e3:.3f}",
+        f"{r['step_p95_s'] * 1e3:.3f}", f"{r['step_max_s'] * 1e3:.3f}",
+        f"{r['periods_over_period']}/{r['steps']}", f"{r['preview_periods_median']:g}",
+        f"{r['seconds_per_preview'] * 1e3:.2f}", f"{r['previewer_hz']:.0f}",
         f"{r['q_ref_age_median_s'] * 1e3:.0f}/{r['q_ref_age_max_s'] * 1e3:.0f}",
         str(r["slice_rows_max"]),
     ]  # fmt: skip
@@ -212,8 +218,9 @@ def main() -> None:
     sliced = [time_sliced(scenes[0], rows, split_duration) for rows in SLICED_ROWS]
     print_table(
         f"Sliced previewer ({split_duration:g} s at 1 ms on pa10-paper: the whole step)",
-        ["rows/period", "median ms", "p95 ms", "max ms", "over 1 ms", "preview periods",
-         "previewer Hz", "q_ref age median/max ms", "slice rows max"],
+        ["rows/period", "median ms", "mean ms", "p95 ms", "max ms", "over 1 ms",
+         "preview periods", "ms a preview", "previewer Hz (sim.)", "q_ref age median/max ms",
+         "slice rows max"],
         [_sliced_row(r) for r in sliced],
     )  # fmt: skip
     result: dict[str, Any] = {

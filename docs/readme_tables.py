@@ -34,6 +34,9 @@ BUDGETS = "MultiPreview@preview.rotate=true@ga.hill_cache=10"
 #: the row budget, the real-time split's simulation, the global reference's closed loop
 ROWS = "MultiPreview@preview.rows=450"
 SPLIT = "SplitPreview@split.delay=2"
+#: multi preview sliced into 1 ms periods (64 rows a period, the default), on one core
+SLICED = "SlicedPreview@simulation.period=0.001"
+SLICED_ONE = "SlicedPreview@sliced.rows=1@simulation.period=0.001"
 REPLAN = "GlobalReference@global.replan=true"
 #: the global reference's variants (its defaults since 2026-12-15: local = 1, 20 starts)
 GLOBAL_NO_LOCAL = "GlobalReference@global.local=0"
@@ -49,10 +52,13 @@ LABEL = {
     BUDGETS: "MultiPreview, rotate + hill cache",
     ROWS: "MultiPreview, 450 rows a period",
     SPLIT: "SplitPreview, q_ref 2 periods late",
+    SLICED: "SlicedPreview at 1 ms, 64 rows a period",
+    SLICED_ONE: "SlicedPreview at 1 ms, 1 row a period",
     REPLAN: "GlobalReference, replanned at each stage",
 }
 OURS = ["NoPreview", "SinglePreview", "MultiPreview", "SinglePreview@preview.local=0",
-        "MultiPreview@preview.local=0", BUDGETS, ROWS, SPLIT, "GlobalReference", REPLAN,
+        "MultiPreview@preview.local=0", BUDGETS, ROWS, SPLIT, SLICED, SLICED_ONE, "GlobalReference",
+        REPLAN,
         GLOBAL_NO_LOCAL, GLOBAL_ONE_START, GLOBAL_PLAN]  # fmt: skip
 PEERS = ["NoPreview", "MultiPreview", "GlobalReference", "PinkBarrier", "MinkAvoid"]
 DESIGNED = ["pa10-paper", "planar4", "pa10-trap", "planar4-trap"]
@@ -65,7 +71,9 @@ PAIRS = [("MultiPreview", "SinglePreview"), ("MultiPreview", "NoPreview"),
          ("SinglePreview", "NoPreview"), ("GlobalReference", "MultiPreview"),
          ("MultiPreview", "MultiPreview@preview.local=0"),
          ("SinglePreview", "SinglePreview@preview.local=0"), (BUDGETS, "MultiPreview"),
-         (ROWS, "MultiPreview"), (SPLIT, "MultiPreview"), (REPLAN, "GlobalReference"),
+         (ROWS, "MultiPreview"), (SPLIT, "MultiPreview"), (SLICED, "MultiPreview"),
+         (SLICED_ONE, "MultiPreview"),
+         (REPLAN, "GlobalReference"),
          (REPLAN, "MultiPreview"),
          ("GlobalReference", GLOBAL_NO_LOCAL), ("GlobalReference", GLOBAL_ONE_START),
          (GLOBAL_PLAN, "MultiPreview"),

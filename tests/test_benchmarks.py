@@ -46,6 +46,8 @@ def test_controller_benchmark_runs():
         assert r["preview_periods_median"] > 1 and r["q_ref_age_max_s"] > r["period_s"]
         assert r["previewer_hz"] == pytest.approx(1 / (r["preview_periods_median"] * 1e-3))
         assert 0 < r["step_median_s"] <= r["step_p95_s"] <= r["step_max_s"]
+        assert r["step_mean_s"] <= r["step_max_s"]
+        assert r["seconds_per_preview"] > r["step_mean_s"]  # a preview spans periods
     # fewer rows a period: a preview spans more periods
     assert sliced[1]["preview_periods_median"] > sliced[64]["preview_periods_median"]
 

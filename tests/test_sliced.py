@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from multipreview.config import ConfigError
 from multipreview.kinematics import Configuration
 from multipreview.preview import ControlState, MultiPreview, SlicedConfig, SlicedPreview
 from multipreview.scenario import ScenarioError, load_scenario
@@ -86,6 +87,24 @@ def test_each_preview_is_an_uninterrupted_one_paused_by_rows(planar, states, row
         mark = counts[-1]
 
 
+def test_in_closed_loop_the_paused_previews_answer_as_uninterrupted_ones(planar):
+    """The control step and the simulation's checks run while a preview is paused.
+
+    They share the field with the paused previewer: its answers must not change.
+    """
+    sliced = _sliced(planar)
+    run = simulate(planar, sliced, SimulationConfig(duration=0.5))
+    pairs = zip(run.t, run.q, strict=True)
+    states = [ControlState(float(t), Configuration(planar.robot, q)) for t, q in pairs]
+    alone = planar.controller("MultiPreview")
+    alone.prepare(states[0])
+    answer, starts = alone.reference(states[0]).q_ref, sliced.cycle_starts
+    assert len(starts) >= 3 and run.q_ref.shape[0] == len(states)
+    for c, end in zip(starts, [*starts[1:], len(states)], strict=True):
+        assert all(np.array_equal(q_ref, answer) for q_ref in run.q_ref[c:end]), c
+        answer = alone.reference(states[c]).q_ref
+
+
 def test_a_sliced_run_repeats_bit_for_bit(planar):
     cfg = SimulationConfig(duration=0.5)
     a, b = (simulate(planar, _sliced(planar), cfg) for _ in "ab")
@@ -109,18 +128,60 @@ def test_prepare_mid_preview_ends_it_and_starts_over(planar, states):
     assert used.cycle_starts == fresh.cycle_starts and used.slice_rows == fresh.slice_rows
 
 
-def test_the_watcher_is_only_installed_for_a_slice(planar, states):
+def test_another_watcher_still_sees_every_count(planar, states):
+    """A watcher installed before (a profiler's) is chained in a slice, and back after it."""
     sliced = _sliced(planar)
     sliced.prepare(states[0])  # not sliced: converges the GAs, publishes a first answer
     outside: list[int] = []
-    sliced.field.work.watcher = outside.append  # another watcher, e.g. a profiler's
+    sliced.field.work.watcher = outside.append
+    before = sliced.field.evaluations
     for s in states[:6]:
         sliced.reference(s)
         assert sliced.field.work.watcher == outside.append
-    assert outside == []  # the slices' counts went to the slicer only
-    before = sliced.field.evaluations
-    sliced.field.evaluations += 3  # outside a slice: the other watcher sees it, no pause
-    assert outside == [before + 3]
+    assert outside and outside[-1] == sliced.field.evaluations > before
+    assert len(outside) > len(sliced.slice_rows)  # every count, not one a slice
+    sliced.field.work.watcher = None
+
+
+def test_a_previewer_that_raises_loses_its_preview_only(planar, states):
+    """The exception reaches the caller; the next period starts a new preview."""
+
+    class Fails(MultiPreview):
+        calls = 0
+
+        def reference(self, state):
+            Fails.calls += 1
+            self.field.evaluations += 5
+            if Fails.calls == 2:
+                raise ValueError("previewer failed (test)")
+            return super().reference(state)
+
+    multi = planar.controller("MultiPreview")
+    previewer = Fails(multi.path, multi.field, multi.gains, multi.config, None, multi.local)
+    sliced = SlicedPreview(previewer, SlicedConfig(rows=2))
+    sliced.prepare(states[0])  # call 1
+    sliced.reference(states[1])  # call 2: paused after its 5 rows
+    with pytest.raises(ValueError, match="previewer failed"):
+        sliced.reference(states[2])  # ... and raises when resumed
+    assert sliced.field.work.watcher is None and sliced.cycle_starts == [0]
+    for s in states[3:30]:
+        assert not sliced.reference(s).fallback  # a new preview, then its answers
+    assert len(sliced.cycle_starts) >= 2
+
+
+def test_a_controller_dropped_mid_preview_is_freed(planar, states):
+    import gc
+    import weakref
+
+    sliced = _sliced(planar)
+    for s in states[:3]:
+        sliced.reference(s)
+    assert sliced._worker is not None and not sliced._worker.dead  # mid-preview
+    gone, worker_gone = weakref.ref(sliced), weakref.ref(sliced._worker)
+    del sliced
+    gc.collect()
+    assert gone() is None and worker_gone() is None
+    assert planar.controller("MultiPreview").field.work.watcher is None
 
 
 def test_sliced_config_is_validated(planar):
@@ -128,5 +189,45 @@ def test_sliced_config_is_validated(planar):
         planar.controller("SlicedPreview@sliced.rows=0")
     with pytest.raises(ScenarioError, match=r"SlicedConfig.law: must be one of"):
         planar.controller("SlicedPreview@sliced.law=fast")
-    with pytest.raises(Exception, match="rows"):
+    with pytest.raises(ConfigError, match="rows"):
         SlicedConfig(rows=0)
+
+
+def test_a_published_fallback_is_the_local_method_at_the_present_state(planar, states):
+    from multipreview.preview import ControlOutput
+    from multipreview.preview.no_preview import gradient_reference
+
+    class NoSequence(MultiPreview):
+        def reference(self, state):
+            self.field.evaluations += 5  # some work, then no sequence
+            return ControlOutput(np.asarray(state.conf.q).copy(), fallback="none (test)")
+
+    multi = planar.controller("MultiPreview")
+    previewer = NoSequence(multi.path, multi.field, multi.gains, multi.config, None, multi.local)
+    sliced = SlicedPreview(previewer, SlicedConfig(rows=2))
+    sliced.prepare(states[0])
+    for s in states[1:8]:
+        out = sliced.reference(s)
+        assert out.fallback
+        want = gradient_reference(sliced.field, sliced.path, s, previewer.local)
+        assert np.array_equal(out.q_ref, want)
+    assert sliced.slice_rows == [5, 0] * 3 + [5]  # paused after its 5 rows, ended next period
+
+
+def test_a_pause_returns_to_the_caller_of_the_period(planar, states):
+    """A preview started in another greenlet (a task) pauses back to whoever resumes it."""
+    from greenlet import greenlet
+
+    sliced = _sliced(planar)
+    sliced.prepare(states[0])
+
+    def task():
+        sliced.reference(states[1])  # the preview starts here and pauses
+        greenlet.getcurrent().parent.switch()  # the task waits, still alive
+        return "the task's end"
+
+    waiting = greenlet(task)
+    waiting.switch()
+    out = sliced.reference(states[2])  # resumed from the main greenlet
+    assert not isinstance(out, str) and len(sliced.ages) == 2
+    assert sliced.field.work.watcher is None and not waiting.dead

@@ -130,7 +130,7 @@ def test_a_sweep_takes_controller_variants(scenes, tmp_path):
         make_jobs(scenes, ["MultiPreview@preview.blnd=mean"], [0])
 
 
-def test_a_run_name_can_set_the_simulations_period(scenes, tmp_path):
+def test_a_run_name_can_set_the_simulations_period(scenes):
     """``@simulation.period=`` runs the controller at that period; its rows keep the name."""
     from multipreview.scenario import ScenarioError, load_scenario, run_variant
     from multipreview.simulation import SimulationConfig, simulate
@@ -142,14 +142,18 @@ def test_a_run_name_can_set_the_simulations_period(scenes, tmp_path):
     assert own == "NoPreview@no_preview.gain=0.5"
     assert config == SimulationConfig(period=0.005, duration=0.3)
     row = run_one(scenes[0], name, 0, 0.3)
+    assert row["controller"] == name  # the row keeps the whole name
     scen = load_scenario(scenes[0])
+    assert scen.simulation.period == 0.01
     run = simulate(scen, scen.controller(own), SimulationConfig(period=0.005, duration=0.3))
     assert not row["error"] and row["mean_S_full"] == run.summary()["mean_S_full"]
     at_10ms = run_one(scenes[0], own, 0, 0.3)
     assert at_10ms["mean_S_full"] != row["mean_S_full"]  # the period did change
     for bad, match in [("simulation.perod=1", r"unknown key\(s\) 'perod'.*period"),
                        ("simulation.period=0", r"period: must be in \(0, 1\]"),
-                       ("simulation.duration=1", r"unknown key\(s\) 'duration'")]:  # fmt: skip
+                       ("simulation.duration=1", r"unknown key\(s\) 'duration'"),
+                       ("simulation.period", r"not simulation.key=value; keys are .*period"),
+                       ("simulation.period=0.1@simulation.period=0.2", "given twice")]:  # fmt: skip
         with pytest.raises(ScenarioError, match=match):
             run_variant(f"NoPreview@{bad}", SimulationConfig())
         with pytest.raises(SuiteError, match=match):  # before any run

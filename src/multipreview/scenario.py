@@ -330,13 +330,16 @@ def run_variant(name: str, config: SimulationConfig) -> tuple[str, SimulationCon
     """
     base, settings = split_variant(name)
     own = [s for s in settings if not s.startswith(SIMULATION_SETTING)]
-    values = {"period": config.period, "tracking_tolerance": config.tracking_tolerance}
+    keys = [f.name for f in dataclasses.fields(SimulationConfig) if f.name != "duration"]
+    given: dict[str, Any] = {}
     for item in settings:
         if item.startswith(SIMULATION_SETTING):
             key, eq, text = item.removeprefix(SIMULATION_SETTING).partition("=")
-            if not eq:
-                raise ScenarioError(f"run {name!r}: {item!r} is not simulation.key=value")
-            values[key] = _override_value(text)
+            if not eq or key in given:
+                why = "is given twice" if eq else "is not simulation.key=value"
+                raise ScenarioError(f"run {name!r}: {item!r} {why}; keys are {choices(keys)}")
+            given[key] = _override_value(text)
+    values = {k: getattr(config, k) for k in keys} | given
     try:
         where = f"run {name!r}: [simulation]"
         new = from_table(SimulationConfig, values, where, duration=config.duration)

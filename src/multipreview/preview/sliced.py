@@ -17,26 +17,36 @@ What is sliced is only *when* the work runs: the previewer's calls, their order 
 their random numbers are those of one uninterrupted :meth:`MultiPreview.reference`
 on the same state, so each preview's answer is the same bits (tests hold it), and a
 run repeats bit for bit because the pauses depend on row counts only, never on the
-clock. With ``rows`` larger than any preview's work every preview ends in the
-period it starts, and the controller is :class:`SplitPreview` with ``delay = 1``.
+clock. One exception: with a work budget on (``[controller.preview] rows`` or
+``rotate``, off by default), the budget measures rows as counter differences, and
+the rows a published fallback's local reference solves between two slices enter
+them. With ``rows`` larger than any preview's work every preview ends in the
+period it starts, and the controller is :class:`SplitPreview` with ``delay = 1``
+(its ``config`` is that; ``previewer_periods`` stays empty).
 
-A preview spans as many periods as its rows need (about 667 / ``rows`` on
-pa10-paper), so ``q_ref`` is older than with the synchronous controller:
+A preview spans as many periods as its rows need (667 rows on pa10-paper: 8 periods
+at 64 rows a period), so ``q_ref`` is older than with the synchronous controller:
 :attr:`SlicedPreview.ages` records its age each period, and
-:attr:`SlicedPreview.cycle_starts` when each preview started (the previewer's rate).
-A period's time is the control step, the previewer's Python up to its pause and its
-last kernel call, which can overshoot ``rows`` by one call's rows (a population's
-re-evaluation or a generation of 64; ``benchmarks/bench_controller.py`` measures
-the periods' median, p95 and worst at 1 ms).
+:attr:`SlicedPreview.cycle_starts` when each preview started (the previewer's rate,
+in simulated time). A period's time is the control step, the previewer's Python up
+to its pause and its last kernel call, which can overshoot ``rows`` by one call's
+rows (a GA's peaks with their hill-valley tests, a transition check, a generation;
+``benchmarks/bench_controller.py`` measures the periods' median, p95 and worst at
+1 ms, and the largest slice). A previewer that raises loses its preview (the
+exception reaches the caller; the next period starts a new one).
 """
 
 from __future__ import annotations
 
+import threading
+import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from greenlet import greenlet
 
 from multipreview.config import check_fields, require
+from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
 from multipreview.path import HandPath
 from multipreview.preview.base import ControllerSettings, ControlOutput, ControlState
@@ -97,8 +107,8 @@ class SlicedPreview(SplitPreview):
         self.slice_rows: list[int] = []
         self.ages: list[int] = []
         self._worker: greenlet | None = None
-        self._mark = 0  # the work counter when this period's slice began
         self._started = 0  # the period the running preview started at
+        self._thread = threading.get_ident()  # the running preview's thread
         self._published_start = 0
 
     @classmethod
@@ -110,17 +120,29 @@ class SlicedPreview(SplitPreview):
         law = CompiledLaw(field, settings.gains, path.table()) if config.law == "compiled" else None
         return cls(MultiPreview.from_settings(path, field, settings), config, law)
 
+    def close(self) -> None:
+        """End a preview still running (GreenletExit at its pause: it unwinds and ends)."""
+        worker, self._worker = self._worker, None
+        if worker is not None and not worker.dead:
+            self._check_thread()
+            worker.parent = greenlet.getcurrent()
+            worker.throw()
+
     def prepare(self, state: ControlState) -> None:
         """End a preview still running, then converge and publish as the split does."""
-        if self._worker is not None and not self._worker.dead:
-            self._worker.throw()  # GreenletExit at its pause: it unwinds and ends
-        self._worker = None
+        self.close()
         super().prepare(state)
         self.cycle_starts, self.slice_rows, self.ages = [], [], []
         self._published_start = 0
 
     def reference(self, state: ControlState) -> ControlOutput:
-        """Publish a finished preview, run this period's slice, give the published answer."""
+        """Publish a finished preview, run this period's slice, give the published answer.
+
+        Raises:
+            MultipreviewError: called from another thread than the running preview's.
+            Exception: what the previewer raised (the preview is dropped; the next
+                period starts a new one).
+        """
         if self._published is None:
             self.prepare(state)
         n, self._n = self._n, self._n + 1
@@ -128,34 +150,63 @@ class SlicedPreview(SplitPreview):
             self._published, self._pending = self._pending, None
             self._published_start = self._started
         if self._worker is None:
-            self._started = n
+            self._started, self._thread = n, threading.get_ident()
             self.cycle_starts.append(n)
             self._worker = greenlet(self.previewer.reference)
             answer = self._slice(state)
         else:
-            answer = self._slice()
-        if self._worker.dead:
+            answer = self._slice(None)
+        if answer is not None:
             self._pending, self._worker = answer, None
         self.ages.append(n - self._published_start)
         return self.published_output(state)
 
-    def _slice(self, *start: ControlState) -> ControlOutput | None:
-        """Run the previewer until its pause (or its end: its answer); ``start`` begins one."""
-        assert self._worker is not None
+    def _slice(self, start: ControlState | None) -> ControlOutput | None:
+        """Run the previewer to its pause (None) or its end (its answer); ``start`` begins one."""
+        worker = self._worker
+        assert worker is not None
+        self._check_thread()
         work = self.field.work
-        self._mark = work.rows
-        saved, work.watcher = work.watcher, self._pause_when_due
+        mark, saved = work.rows, work.watcher
+        work.watcher = _Pause(self.sliced.rows, mark, worker, saved)
+        worker.parent = greenlet.getcurrent()  # the pause returns to this caller
         try:
-            answer = self._worker.switch(*start)
+            answer = worker.switch(start) if start is not None else worker.switch()
+        except BaseException:
+            self._worker = None  # the preview is lost: the next period starts one
+            raise
         finally:
             work.watcher = saved
-            self.slice_rows.append(work.rows - self._mark)
-        return answer if self._worker.dead else None
+            self.slice_rows.append(work.rows - mark)
+        return answer if worker.dead else None
 
-    def _pause_when_due(self, rows: int) -> None:
-        """The work counter's watcher: back to the control loop once the slice's rows are spent."""
-        worker = self._worker
-        due = rows - self._mark >= self.sliced.rows
-        if due and worker is not None and greenlet.getcurrent() is worker:
-            assert worker.parent is not None  # the control loop's greenlet
-            worker.parent.switch()
+    def _check_thread(self) -> None:
+        if threading.get_ident() != self._thread:
+            raise MultipreviewError(
+                "SlicedPreview: a preview started in one thread is resumed only in it; "
+                "call reference() from one thread, or prepare() in the new one first"
+            )
+
+
+class _Pause:
+    """The work counter's watcher in a slice: back to the control loop once its rows are spent.
+
+    It holds the worker weakly and not the controller (a paused worker's stack holds
+    this object), so a controller dropped mid-preview is freed with its worker. The
+    watcher that was installed before the slice is called first (chained).
+    """
+
+    def __init__(
+        self, rows: int, mark: int, worker: greenlet, chained: Callable[[int], None] | None
+    ) -> None:
+        self.rows, self.mark, self.chained = rows, mark, chained
+        self.worker = weakref.ref(worker)
+
+    def __call__(self, count: int) -> None:
+        if self.chained is not None:
+            self.chained(count)
+        due = count - self.mark >= self.rows
+        if due and greenlet.getcurrent() is self.worker():  # no local holds the worker
+            parent = greenlet.getcurrent().parent
+            assert parent is not None  # set by the slice
+            parent.switch()

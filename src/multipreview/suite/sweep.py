@@ -68,10 +68,11 @@ def run_one(
 
         scen = load_scenario(scenario_file)
         row["robot"] = scen.robot.name
-        name, config = run_variant(controller, scen.simulation)
-        ctrl = scen.controller(name, seed=seed)
+        config = scen.simulation
         if duration is not None:
             config = dataclasses.replace(config, duration=duration)
+        name, config = run_variant(controller, config)
+        ctrl = scen.controller(name, seed=seed)
         run = simulate(scen, ctrl, config)
         summary = run.summary()
         row.update({k: summary[k] for k in _SUMMARY_KEYS})
