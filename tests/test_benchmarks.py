@@ -26,6 +26,13 @@ def _run(script: str, *args: str) -> dict:
 def test_controller_benchmark_runs():
     result = _run("bench_controller.py")
     assert result["bench"] == "controller"
+    # the installed peers (both, with the dev extras: tests/test_peers.py) are timed in
+    # the same run; they solve no chart rows
+    from multipreview.peers import missing_peers, peer_controllers
+
+    peers = set(peer_controllers())
+    assert result["missing_peers"] == missing_peers()
+    assert peers <= set(result["step_median_s"]) and not peers & set(result["rows_per_step"])
     ours = {"NoPreview", "SinglePreview", "MultiPreview", "GlobalReference"}
     assert ours <= set(result["step_median_s"]) and set(result["rows_per_step"]) == ours
     # a preview solves more rows a step than the local method, which solves a few
@@ -116,22 +123,23 @@ def test_ga_benchmark_runs():
 
 
 @pytest.mark.parametrize("script", ["bench_evaluator.py"])
-def test_benchmark_runs_and_prints_json(script, tmp_path):
+def test_benchmark_runs_and_prints_json(script, tmp_path, capsys, monkeypatch):
     result = _run(script)
     assert result["bench"] == "evaluator"
     for key in ("fast_1thread_per_s", "reference_1thread_per_s", "fast_all_cores_per_s"):
         assert set(result[key]) == {"1", "64"}
     assert result["loop_1thread_per_s"] > 0 and result["warm_first_call_s"] > 0
+    # --baseline: the scripts' shared end (benchmarks/_common.finish), on this run's line
+    # in-process (a second run of the script took as long as the first)
     baseline = tmp_path / "old.json"
     baseline.write_text(json.dumps(result))
-    again = subprocess.run(
-        [sys.executable, str(BENCH / script), "--quick", "--baseline", str(baseline)],
-        capture_output=True,
-        text=True,
-        check=True,
-        timeout=600,
-    )
-    assert "A/B against" in again.stdout
+    sys.path.insert(0, str(BENCH))
+    from _common import arguments, finish
+
+    monkeypatch.setattr(sys, "argv", [script, "--quick", "--baseline", str(baseline)])
+    finish(result, arguments(__doc__, "quick").baseline)
+    printed = capsys.readouterr().out
+    assert "A/B against" in printed and json.loads(printed.strip().splitlines()[-1]) == result
 
 
 def test_transition_benchmark_runs():

@@ -183,22 +183,11 @@ def test_peers_figure_and_table(short_comparison, tmp):
     assert len(table) == 2 + 3 and "| pa10-paper | PinkBarrier | True |" in table[3]
 
 
-def test_controller_benchmark_times_the_peers_in_the_same_run():
-    import subprocess
-    import sys
+def test_both_peers_are_found_for_the_benchmark():
+    """bench_controller.py times the peers peer_controllers() finds (tests/test_benchmarks.py)."""
+    from multipreview.peers import missing_peers, peer_controllers
 
-    script = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_controller.py"
-    out = subprocess.run(
-        [sys.executable, str(script), "--quick"],
-        capture_output=True,
-        text=True,
-        check=True,
-        timeout=600,
-    )
-    result = json.loads(out.stdout.strip().splitlines()[-1])
-    assert result["bench"] == "controller" and result["missing_peers"] == []
-    assert set(PEER_NAMES) < set(result["step_median_s"])
-    assert not set(PEER_NAMES) & set(result["rows_per_step"])  # they solve no chart rows
+    assert set(peer_controllers()) == set(PEER_NAMES) and missing_peers() == []
 
 
 def test_a_missing_peer_is_named_with_the_extra_to_install():

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from multipreview.config import ConfigError
+from multipreview.errors import MultipreviewError
 from multipreview.kinematics import Configuration
 from multipreview.preview import ControlState, MultiPreview, SlicedConfig, SlicedPreview
 from multipreview.scenario import ScenarioError, load_scenario
@@ -134,13 +135,15 @@ def test_another_watcher_still_sees_every_count(planar, states):
     sliced.prepare(states[0])  # not sliced: converges the GAs, publishes a first answer
     outside: list[int] = []
     sliced.field.work.watcher = outside.append
-    before = sliced.field.evaluations
-    for s in states[:6]:
-        sliced.reference(s)
-        assert sliced.field.work.watcher == outside.append
+    try:
+        before = sliced.field.evaluations
+        for s in states[:6]:
+            sliced.reference(s)
+            assert sliced.field.work.watcher == outside.append
+    finally:
+        sliced.field.work.watcher = None  # the field is the module's
     assert outside and outside[-1] == sliced.field.evaluations > before
     assert len(outside) > len(sliced.slice_rows)  # every count, not one a slice
-    sliced.field.work.watcher = None
 
 
 def test_a_previewer_that_raises_loses_its_preview_only(planar, states):
@@ -158,12 +161,12 @@ def test_a_previewer_that_raises_loses_its_preview_only(planar, states):
 
     multi = planar.controller("MultiPreview")
     previewer = Fails(multi.path, multi.field, multi.gains, multi.config, None, multi.local)
-    sliced = SlicedPreview(previewer, SlicedConfig(rows=2))
+    sliced = SlicedPreview(previewer, SlicedConfig(rows=2, law="python"))
     sliced.prepare(states[0])  # call 1
     sliced.reference(states[1])  # call 2: paused after its 5 rows
     with pytest.raises(ValueError, match="previewer failed"):
         sliced.reference(states[2])  # ... and raises when resumed
-    assert sliced.field.work.watcher is None and sliced.cycle_starts == [0]
+    assert sliced.cycle_starts == [0] and len(sliced.ages) == len(sliced.slice_rows) == 2
     for s in states[3:30]:
         assert not sliced.reference(s).fallback  # a new preview, then its answers
     assert len(sliced.cycle_starts) >= 2
@@ -204,7 +207,7 @@ def test_a_published_fallback_is_the_local_method_at_the_present_state(planar, s
 
     multi = planar.controller("MultiPreview")
     previewer = NoSequence(multi.path, multi.field, multi.gains, multi.config, None, multi.local)
-    sliced = SlicedPreview(previewer, SlicedConfig(rows=2))
+    sliced = SlicedPreview(previewer, SlicedConfig(rows=2, law="python"))
     sliced.prepare(states[0])
     for s in states[1:8]:
         out = sliced.reference(s)
@@ -231,3 +234,53 @@ def test_a_pause_returns_to_the_caller_of_the_period(planar, states):
     out = sliced.reference(states[2])  # resumed from the main greenlet
     assert not isinstance(out, str) and len(sliced.ages) == 2
     assert sliced.field.work.watcher is None and not waiting.dead
+
+
+def test_a_previewer_ending_without_an_answer_is_an_error(planar, states):
+    """greenlet returns a GreenletExit raised inside as the worker's value: not published."""
+    from greenlet import GreenletExit
+
+    class Quits(MultiPreview):
+        def reference(self, state):
+            raise GreenletExit("quits (test)")
+
+    multi = planar.controller("MultiPreview")
+    previewer = Quits(multi.path, multi.field, multi.gains, multi.config, None, multi.local)
+    sliced = SlicedPreview(previewer, SlicedConfig(law="python"))
+    sliced._published = multi.reference(states[0])  # as if prepared
+    with pytest.raises(MultipreviewError, match="ended without an answer"):
+        sliced.reference(states[1])
+    assert sliced._pending is None and sliced._worker is None
+
+
+def test_prepare_in_another_thread_starts_over_there(planar, states):
+    import threading
+
+    sliced = _sliced(planar)
+    for s in states[:3]:
+        sliced.reference(s)
+    assert sliced._worker is not None and not sliced._worker.dead  # paused in this thread
+    errors: list[BaseException] = []
+
+    def elsewhere() -> None:
+        try:
+            with pytest.raises(MultipreviewError, match="resumed only in it"):
+                sliced.reference(states[3])
+            sliced.prepare(states[3])  # drops the paused preview, starts over here
+            for s in states[3:8]:
+                sliced.reference(s)
+        except BaseException as exc:  # reported in the main thread
+            errors.append(exc)
+
+    thread = threading.Thread(target=elsewhere)
+    thread.start()
+    thread.join()
+    assert not errors, errors
+    assert sliced.cycle_starts[0] == 0 and len(sliced.ages) == 5
+
+
+def test_the_law_named_is_the_law_given(planar):
+    multi = planar.controller("MultiPreview")
+    with pytest.raises(MultipreviewError, match="law = 'compiled' but the law given is 'python'"):
+        SlicedPreview(multi, SlicedConfig(law="compiled"))
+    assert SlicedPreview(multi).sliced.law == "python"  # the default follows the law given

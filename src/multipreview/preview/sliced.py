@@ -34,6 +34,12 @@ rows (a GA's peaks with their hill-valley tests, a transition check, a generatio
 ``benchmarks/bench_controller.py`` measures the periods' median, p95 and worst at
 1 ms, and the largest slice). A previewer that raises loses its preview (the
 exception reaches the caller; the next period starts a new one).
+
+One thread: a preview is resumed only in the thread it started in, and the field's
+work counter has one watcher slot, saved and restored by each slice, so
+controllers that share a field (a scenario's controllers do) may be stepped in turn
+in one thread, not in several threads at once. Rows that another controller solves
+on a shared field also enter a work budget's measurement (see above).
 """
 
 from __future__ import annotations
@@ -98,10 +104,21 @@ class SlicedPreview(SplitPreview):
 
         Args:
             previewer: the multi-preview controller.
-            config: the slice's rows (``config.law`` is read by :meth:`from_settings`).
+            config: the slice's rows and the law's name (default: 64 rows, and the
+                law ``law`` gives).
             law: the control step's compiled law (None: the Python law).
+
+        Raises:
+            MultipreviewError: ``config.law`` names another law than ``law`` is.
         """
-        self.sliced = config or SlicedConfig()
+        given = "python" if law is None else "compiled"
+        self.sliced = config or SlicedConfig(law=given)
+        if self.sliced.law != given:
+            raise MultipreviewError(
+                f"SlicedPreview: [controller.sliced] law = {self.sliced.law!r} but the law "
+                f"given is {given!r}; pass law=CompiledLaw(field, gains, path.table()) for "
+                "'compiled', none for 'python'"
+            )
         super().__init__(previewer, SplitConfig(delay=1, law=self.sliced.law), law)
         self.cycle_starts: list[int] = []
         self.slice_rows: list[int] = []
@@ -121,10 +138,13 @@ class SlicedPreview(SplitPreview):
         return cls(MultiPreview.from_settings(path, field, settings), config, law)
 
     def close(self) -> None:
-        """End a preview still running (GreenletExit at its pause: it unwinds and ends)."""
+        """End a preview still running (GreenletExit at its pause: it unwinds and ends).
+
+        A preview paused in another thread cannot be resumed here: it is dropped
+        (greenlet ends it in its own thread).
+        """
         worker, self._worker = self._worker, None
-        if worker is not None and not worker.dead:
-            self._check_thread()
+        if worker is not None and not worker.dead and threading.get_ident() == self._thread:
             worker.parent = greenlet.getcurrent()
             worker.throw()
 
@@ -139,7 +159,8 @@ class SlicedPreview(SplitPreview):
         """Publish a finished preview, run this period's slice, give the published answer.
 
         Raises:
-            MultipreviewError: called from another thread than the running preview's.
+            MultipreviewError: called from another thread than the running preview's,
+                or the previewer ended without an answer.
             Exception: what the previewer raised (the preview is dropped; the next
                 period starts a new one).
         """
@@ -149,6 +170,7 @@ class SlicedPreview(SplitPreview):
         if self._pending is not None:
             self._published, self._pending = self._pending, None
             self._published_start = self._started
+        self.ages.append(n - self._published_start)
         if self._worker is None:
             self._started, self._thread = n, threading.get_ident()
             self.cycle_starts.append(n)
@@ -158,7 +180,6 @@ class SlicedPreview(SplitPreview):
             answer = self._slice(None)
         if answer is not None:
             self._pending, self._worker = answer, None
-        self.ages.append(n - self._published_start)
         return self.published_output(state)
 
     def _slice(self, start: ControlState | None) -> ControlOutput | None:
@@ -178,7 +199,14 @@ class SlicedPreview(SplitPreview):
         finally:
             work.watcher = saved
             self.slice_rows.append(work.rows - mark)
-        return answer if worker.dead else None
+        if not worker.dead:
+            return None
+        if not isinstance(answer, ControlOutput):  # e.g. a GreenletExit, returned as a value
+            self._worker = None
+            raise MultipreviewError(
+                f"SlicedPreview: the previewer ended without an answer (it gave {answer!r})"
+            )
+        return answer
 
     def _check_thread(self) -> None:
         if threading.get_ident() != self._thread:
