@@ -3,7 +3,7 @@
 Each controller runs in closed loop from the scenario's initial configuration,
 after a warm-up run (imports, numba compilation, first QP); the time of its
 ``step`` (reference + Eq. 27 + safety term) is recorded at every period, and
-median and p95 are reported. The simulation's bookkeeping (recording, the safety
+median, mean and p95 are reported. The simulation's bookkeeping (recording, the safety
 monitor) is not included. Rows per step are the chart rows (chart + S) a step
 solves, from the field's work counter, less the rows of the warm-up run (the
 reset and the first two steps), over the steps after those.
@@ -79,6 +79,7 @@ def time_controller(
     return {
         "median": float(np.median(run.step_time)),
         "p95": float(np.percentile(run.step_time, 95)),
+        "mean": float(np.mean(run.step_time)),
         "steps": run.t.size,
         "rows": (rows[1][0] - rows[0][0]) / steps if steps > 0 else 0.0,
         "controller": ctrl,
@@ -180,8 +181,8 @@ def law_alone(scen: Scenario, ctrl: SplitPreview, run: Any) -> float | None:
 
 def _row(scen: Scenario, name: str, r: dict[str, Any]) -> list[str]:
     return [
-        scen.name, name, str(r["steps"]), f"{r['median'] * 1e3:.3f}", f"{r['p95'] * 1e3:.3f}",
-        f"{r['rows']:.0f}",
+        scen.name, name, str(r["steps"]), f"{r['median'] * 1e3:.3f}", f"{r['mean'] * 1e3:.3f}",
+        f"{r['p95'] * 1e3:.3f}", f"{r['rows']:.0f}",
     ]  # fmt: skip
 
 
@@ -208,7 +209,7 @@ def main() -> None:
     python_law = time_split(scenes[0], p95, split_duration, "python")
     print_table(
         f"Control step ({duration:g} s at 10 ms, 1 thread, GA population 64, after a warm-up run)",
-        ["scene", "controller", "steps", "median ms", "p95 ms", "rows/step"],
+        ["scene", "controller", "steps", "median ms", "mean ms", "p95 ms", "rows/step"],
         [_row(s, n, timed[s.name][n]) for s in scenes for n in names],
     )
     for key, value in split.items():
@@ -228,6 +229,7 @@ def main() -> None:
         "scenario": "pa10-paper",
         "step_median_s": {n: r["median"] for n, r in pa10.items()},
         "step_p95_s": {n: r["p95"] for n, r in pa10.items()},
+        "step_mean_s": {n: r["mean"] for n, r in pa10.items()},
         "rows_per_step": {n: r["rows"] for n, r in pa10.items() if n in CONTROLLERS},
         "split": split,
         "split_python_law": {k: python_law[k] for k in SPLIT_KEYS},

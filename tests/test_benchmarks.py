@@ -55,6 +55,7 @@ def test_controller_benchmark_runs():
         assert 0 < r["step_median_s"] <= r["step_p95_s"] <= r["step_max_s"]
         assert r["step_mean_s"] <= r["step_max_s"]
         assert r["seconds_per_preview"] > r["step_mean_s"]  # a preview spans periods
+    assert set(result["step_mean_s"]) == set(result["step_median_s"])
     # fewer rows a period: a preview spans more periods
     assert sliced[1]["preview_periods_median"] > sliced[64]["preview_periods_median"]
 
