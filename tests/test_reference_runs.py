@@ -6,7 +6,7 @@ fails here. ``tests/make_reference_runs.py`` rewrites it when a change is meant.
 
 The comparison is to :data:`ROUND_OFF`, not bit for bit: other releases of numpy,
 numba or Pinocchio (a clean install takes the newest) move the runs by their
-round-off (up to 5e-13 rad measured between two installs), while a changed
+round-off, far below :data:`ROUND_OFF`, while a changed
 decision (another GA child, sequence or fallback) moves them by far more. That a
 run repeats bit for bit on one install is held by the tests of each controller.
 """

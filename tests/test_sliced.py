@@ -284,3 +284,6 @@ def test_the_law_named_is_the_law_given(planar):
     with pytest.raises(MultipreviewError, match="law = 'compiled' but the law given is 'python'"):
         SlicedPreview(multi, SlicedConfig(law="compiled"))
     assert SlicedPreview(multi).sliced.law == "python"  # the default follows the law given
+    # from [controller.sliced]: the law it names is built (the split's from_settings)
+    assert _sliced(planar).law is not None and _sliced(planar).config.delay == 1
+    assert planar.controller("SlicedPreview@sliced.law=python").law is None

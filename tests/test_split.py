@@ -67,7 +67,7 @@ def test_a_published_fallback_is_the_local_method_at_the_present_state(planar):
 
     multi = planar.controller("MultiPreview")
     previewer = NoSequence(multi.path, multi.field, multi.gains, multi.config, None, multi.local)
-    split = SplitPreview(previewer, SplitConfig(delay=4))
+    split = SplitPreview(previewer, SplitConfig(delay=4, law="python"))
     states = _states(planar, 8)
     split.prepare(states[0])
     for s in states[1:]:
@@ -75,6 +75,19 @@ def test_a_published_fallback_is_the_local_method_at_the_present_state(planar):
         assert out.fallback
         want = gradient_reference(split.field, split.path, s, previewer.local)
         assert np.array_equal(out.q_ref, want)
+
+
+def test_the_law_named_is_the_law_given(planar):
+    """The settings' law and the law object agree (the default follows the law given)."""
+    from multipreview.errors import MultipreviewError
+
+    multi = planar.controller("MultiPreview")
+    with pytest.raises(MultipreviewError, match="law = 'compiled' but the law given is 'python'"):
+        SplitPreview(multi, SplitConfig(delay=2))
+    assert SplitPreview(multi).config == SplitConfig(law="python")
+    split = planar.controller("SplitPreview")  # the table's default: compiled, and built
+    assert split.config.law == "compiled" and split.law is not None
+    assert planar.controller("SplitPreview@split.law=python").law is None
 
 
 def test_the_compiled_law_must_follow_the_previewers_path(planar):

@@ -329,16 +329,18 @@ def run_variant(name: str, config: SimulationConfig) -> tuple[str, SimulationCon
             key (the valid ones listed) or a bad value.
     """
     base, settings = split_variant(name)
-    own = [s for s in settings if not s.startswith(SIMULATION_SETTING)]
     keys = [f.name for f in dataclasses.fields(SimulationConfig) if f.name != "duration"]
+    own: list[str] = []
     given: dict[str, Any] = {}
     for item in settings:
-        if item.startswith(SIMULATION_SETTING):
-            key, eq, text = item.removeprefix(SIMULATION_SETTING).partition("=")
-            if not eq or key in given:
-                why = "is given twice" if eq else "is not simulation.key=value"
-                raise ScenarioError(f"run {name!r}: {item!r} {why}; keys are {choices(keys)}")
-            given[key] = _override_value(text)
+        if not item.startswith(SIMULATION_SETTING):
+            own.append(item)
+            continue
+        key, eq, text = item.removeprefix(SIMULATION_SETTING).partition("=")
+        if not eq or key in given:
+            why = "is given twice" if eq else "is not simulation.key=value"
+            raise ScenarioError(f"run {name!r}: {item!r} {why}; keys are {choices(keys)}")
+        given[key] = _override_value(text)
     values = {k: getattr(config, k) for k in keys} | given
     try:
         where = f"run {name!r}: [simulation]"

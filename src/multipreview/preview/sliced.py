@@ -48,17 +48,16 @@ import threading
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 from greenlet import greenlet
 
 from multipreview.config import check_fields, require
 from multipreview.errors import MultipreviewError
-from multipreview.field import ChartField
-from multipreview.path import HandPath
-from multipreview.preview.base import ControllerSettings, ControlOutput, ControlState
+from multipreview.preview.base import ControlOutput, ControlState
 from multipreview.preview.compiled import CompiledLaw
 from multipreview.preview.multi_preview import MultiPreview
-from multipreview.preview.split import LAWS, SplitConfig, SplitPreview
+from multipreview.preview.split import LAWS, SplitConfig, SplitPreview, law_name
 
 
 @dataclass(frozen=True)
@@ -93,6 +92,8 @@ class SlicedPreview(SplitPreview):
     """
 
     name = "SlicedPreview"
+    options_table: ClassVar[str] = "sliced"
+    options_type: ClassVar[type[Any]] = SlicedConfig
 
     def __init__(
         self,
@@ -109,16 +110,10 @@ class SlicedPreview(SplitPreview):
             law: the control step's compiled law (None: the Python law).
 
         Raises:
-            MultipreviewError: ``config.law`` names another law than ``law`` is.
+            MultipreviewError: as :class:`SplitPreview` (``config.law`` names another
+                law than ``law`` is).
         """
-        given = "python" if law is None else "compiled"
-        self.sliced = config or SlicedConfig(law=given)
-        if self.sliced.law != given:
-            raise MultipreviewError(
-                f"SlicedPreview: [controller.sliced] law = {self.sliced.law!r} but the law "
-                f"given is {given!r}; pass law=CompiledLaw(field, gains, path.table()) for "
-                "'compiled', none for 'python'"
-            )
+        self.sliced = config or SlicedConfig(law=law_name(law))
         super().__init__(previewer, SplitConfig(delay=1, law=self.sliced.law), law)
         self.cycle_starts: list[int] = []
         self.slice_rows: list[int] = []
@@ -127,15 +122,6 @@ class SlicedPreview(SplitPreview):
         self._started = 0  # the period the running preview started at
         self._thread = threading.get_ident()  # the running preview's thread
         self._published_start = 0
-
-    @classmethod
-    def from_settings(
-        cls, path: HandPath, field: ChartField, settings: ControllerSettings
-    ) -> SlicedPreview:
-        """A :class:`MultiPreview` from the same settings, sliced by ``[controller.sliced]``."""
-        config = settings.options.get("sliced") or SlicedConfig()
-        law = CompiledLaw(field, settings.gains, path.table()) if config.law == "compiled" else None
-        return cls(MultiPreview.from_settings(path, field, settings), config, law)
 
     def close(self) -> None:
         """End a preview still running (GreenletExit at its pause: it unwinds and ends).
@@ -164,9 +150,7 @@ class SlicedPreview(SplitPreview):
             Exception: what the previewer raised (the preview is dropped; the next
                 period starts a new one).
         """
-        if self._published is None:
-            self.prepare(state)
-        n, self._n = self._n, self._n + 1
+        n = self.next_period(state)
         if self._pending is not None:
             self._published, self._pending = self._pending, None
             self._published_start = self._started

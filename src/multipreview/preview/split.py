@@ -39,6 +39,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
+from typing import Any, ClassVar, Self
 
 import numpy as np
 from numpy.typing import NDArray
@@ -75,6 +76,11 @@ class SplitConfig:
         require(self.law in LAWS, self, "law", f"one of {LAWS}", self.law)
 
 
+def law_name(law: CompiledLaw | None) -> str:
+    """The name in :data:`LAWS` of the control step's law ``law`` (None: the Python law)."""
+    return "python" if law is None else "compiled"
+
+
 class SplitPreview(Controller):
     """Multi preview whose ``q_ref`` is published ``delay`` periods after its state.
 
@@ -85,6 +91,9 @@ class SplitPreview(Controller):
     """
 
     name = "SplitPreview"
+    #: the scenario's ``[controller.X]`` table of this controller's settings, and their type
+    options_table: ClassVar[str] = "split"
+    options_type: ClassVar[type[Any]] = SplitConfig
 
     def __init__(
         self,
@@ -96,10 +105,23 @@ class SplitPreview(Controller):
 
         Args:
             previewer: the multi-preview controller.
-            config: the delay (``config.law`` is read by :meth:`from_settings`).
+            config: the delay and the law's name (default: 10 periods, and the law
+                ``law`` is).
             law: the control step's compiled law (None: the Python law).
+
+        Raises:
+            MultipreviewError: ``config.law`` names another law than ``law`` is, or the
+                law is built on another path's table.
         """
         super().__init__(previewer.path, previewer.field, previewer.gains)
+        given = law_name(law)
+        config = config or SplitConfig(law=given)
+        if config.law != given:
+            raise MultipreviewError(
+                f"{self.name}: its settings' law = {config.law!r} but the law given is "
+                f"{given!r}; pass law=CompiledLaw(field, gains, path.table()) for 'compiled', "
+                "none for 'python'"
+            )
         table = previewer.path.table()
         if law is not None and law.path is not None and not same_table(law.path, table):
             raise MultipreviewError(
@@ -107,7 +129,7 @@ class SplitPreview(Controller):
                 "build the law with CompiledLaw(field, gains, path.table())"
             )
         self.previewer = previewer
-        self.config = config or SplitConfig()
+        self.config = config
         self.law = law
         self.previewer_periods: list[int] = []
         self.previewer_seconds: list[float] = []
@@ -116,11 +138,14 @@ class SplitPreview(Controller):
         self._pending: ControlOutput | None = None
 
     @classmethod
-    def from_settings(
-        cls, path: HandPath, field: ChartField, settings: ControllerSettings
-    ) -> SplitPreview:
-        """A :class:`MultiPreview` from the same settings, split by ``[controller.split]``."""
-        config = settings.options.get("split") or SplitConfig()
+    def from_settings(cls, path: HandPath, field: ChartField, settings: ControllerSettings) -> Self:
+        """A :class:`MultiPreview` from the same settings, split by its ``[controller.X]``.
+
+        The table is :attr:`options_table` (``split``; ``sliced`` for
+        :class:`~multipreview.preview.sliced.SlicedPreview`), its settings
+        :attr:`options_type`; the control step's law is the one it names.
+        """
+        config = settings.options.get(cls.options_table) or cls.options_type()
         law = CompiledLaw(field, settings.gains, path.table()) if config.law == "compiled" else None
         return cls(MultiPreview.from_settings(path, field, settings), config, law)
 
@@ -173,9 +198,7 @@ class SplitPreview(Controller):
 
     def reference(self, state: ControlState) -> ControlOutput:
         """The last published ``q_ref``; publish and restart the previewer when it is due."""
-        if self._published is None:
-            self.prepare(state)
-        n, self._n = self._n, self._n + 1
+        n = self.next_period(state)
         if n % self.config.delay == 0:
             if self._pending is not None:
                 self._published = self._pending
@@ -184,6 +207,13 @@ class SplitPreview(Controller):
             self.previewer_seconds.append(time.perf_counter() - t0)
             self.previewer_periods.append(n)
         return self.published_output(state)
+
+    def next_period(self, state: ControlState) -> int:
+        """This period's index since :meth:`prepare` (prepared at ``state`` on the first call)."""
+        if self._published is None:
+            self.prepare(state)
+        n, self._n = self._n, self._n + 1
+        return n
 
     def published_output(self, state: ControlState) -> ControlOutput:
         """A copy of the published answer; a fallback's local reference taken at ``state``."""
