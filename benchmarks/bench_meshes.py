@@ -3,11 +3,12 @@
 Issue 12, item 4. The scene and path are ``panda-s0-002`` (a generated suite scene);
 the robot is example-robot-data's Panda loaded three ways: from ``panda_collision``
 (spheres and cylinders, what ``load_robot("panda")`` takes), and from ``panda.urdf``
-(meshes) with ``meshes="hulls"`` (the default for a robot with no primitive model)
-and ``meshes="meshes"``. For each: the fast evaluator's time per configuration
-(batches of 64, one thread; Coal pairs are one Python call each) and the NoPreview
-and MultiPreview step medians over a short closed-loop run, beside the PA10's
-(pa10-paper) in the same run.
+(meshes) with ``meshes="hulls"`` (the default for a robot with no primitive model:
+the hulls' distances are in the kernels, :mod:`multipreview.kernels.hull`) and
+``meshes="meshes"`` (Coal pairs, one Python call each). For each: the fast
+evaluator's time per configuration (batches of 64, one thread), the NoPreview and
+MultiPreview step medians over a short closed-loop run and MultiPreview's chart rows
+per step, beside the PA10's (pa10-paper) in the same run.
 
 Usage: ``python benchmarks/bench_meshes.py [--quick] [--baseline OLD.json] [--duration S]``
 """
@@ -20,10 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from _common import arguments, finish, print_table, time_call
+from bench_controller import time_controller
 from multipreview.evaluator import make_evaluator
 from multipreview.robot import erd_robot_names
 from multipreview.scenario import Scenario, load_scenario
-from multipreview.simulation import SimulationConfig, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 PANDA = ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"
@@ -49,26 +50,24 @@ def evaluator_row_s(scen: Scenario) -> float:
     return time_call(lambda: ev.evaluate(Q), min_time=0.5)["median"] / Q.shape[0]
 
 
-def step_median_s(scen: Scenario, name: str, duration: float) -> float:
-    """Median step [s] of a closed-loop run after a two-step warm-up run."""
-    period = scen.simulation.period
-    simulate(scen, scen.controller(name), SimulationConfig(period=period, duration=period))
-    run = simulate(scen, scen.controller(name), SimulationConfig(duration=duration))
-    return float(np.median(run.step_time))
-
-
 def main() -> None:
     args = arguments(__doc__, "NoPreview only, 0.05 s runs (a smoke test)", duration=0.3)
     duration = 0.05 if args.quick else args.duration
     controllers = CONTROLLERS[:1] if args.quick else CONTROLLERS
-    rows, result = [], {"bench": "meshes", "evaluator_row_s": {}, "step_median_s": {}}
+    rows: list[list[str]] = []
+    result: dict = {"bench": "meshes", "evaluator_row_s": {}, "step_median_s": {}}
+    result["rows_per_step"] = {}
     for label, scen in variants().items():
         per_row = evaluator_row_s(scen)
-        steps = {c: step_median_s(scen, c, duration) for c in controllers}
+        timed = {c: time_controller(scen, c, duration) for c in controllers}
+        steps = {c: timed[c]["median"] for c in controllers}
         result["evaluator_row_s"][label] = per_row
         result["step_median_s"][label] = steps
+        result["rows_per_step"][label] = timed[controllers[-1]]["rows"]
         rows.append(
-            [label, f"{per_row * 1e6:.1f}"] + [f"{steps[c] * 1e3:.2f}" for c in controllers]
+            [label, f"{per_row * 1e6:.1f}"]
+            + [f"{steps[c] * 1e3:.2f}" for c in controllers]
+            + [f"{timed[controllers[-1]]['rows']:.0f}"]
         )
     pa10 = result["step_median_s"]["pa10 (primitives)"]
     result["to_pa10"] = {
@@ -76,7 +75,12 @@ def main() -> None:
     }
     print_table(
         f"collision models ({duration:g} s runs, one thread)",
-        ["model", "evaluator us/row", *(f"{c} ms" for c in controllers)],
+        [
+            "model",
+            "evaluator us/row",
+            *(f"{c} ms" for c in controllers),
+            f"{controllers[-1]} rows/step",
+        ],
         rows,
     )
     finish(result, args.baseline)

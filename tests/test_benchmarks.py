@@ -84,6 +84,7 @@ def test_mesh_benchmark_runs():
     models = {"pa10 (primitives)", "panda primitives", "panda hulls", "panda meshes"}
     assert result["bench"] == "meshes" and set(result["evaluator_row_s"]) == models
     assert set(result["step_median_s"]["panda hulls"]) == {"NoPreview"}
+    assert set(result["rows_per_step"]) == models
     assert set(result["to_pa10"]) == models and all(
         v > 0 for v in result["evaluator_row_s"].values()
     )

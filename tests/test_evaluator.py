@@ -96,7 +96,8 @@ def test_panda_loads_its_primitive_collision_model(panda):
 def test_fast_falls_back_to_coal_for_meshes():
     from multipreview.robot import erd_robot_names
 
-    panda = load_robot(str(erd_robot_names()["panda"]))  # the file itself: mesh collisions
+    # the file itself, its meshes kept as meshes (as hulls they are in the kernel: test_hull)
+    panda = load_robot(str(erd_robot_names()["panda"]), meshes="meshes")
     scene = _scene(
         _cylinder("pillar", 0.1, 1.0, [0.5, 0.2, 0.5]),
         {"name": "ball", "type": "sphere", "radius": 0.1, "xyz": [0.4, -0.3, 0.6]},
@@ -271,7 +272,9 @@ def test_segment_cylinder_against_brute_force(p, r, hl):
 
 @settings(max_examples=200, deadline=None)
 @given(p=seg, r=seg)
+@example(p=[0.0, 0.0, 0.0, 1.0, 0.0, -1e-09], r=[0.0, 0.0, -5.960464477539063e-08, 1.0, 0.0, 0.0])
 def test_segment_segment_against_brute_force(p, r):
+    """Crossing at 6e-8 rad (the example): a e - b^2 cancelled, and the kernel said 1e-9 m."""
     p1, q1, p2, q2 = np.array(p[:3]), np.array(p[3:]), np.array(r[:3]), np.array(r[3:])
     t = np.linspace(0, 1, 801)
     A = p1 + t[:, None] * (q1 - p1)

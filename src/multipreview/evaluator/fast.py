@@ -2,9 +2,10 @@
 
 The kernel's inputs are arrays read from the Pinocchio model (joint placements,
 joint axes from each joint's motion subspace, tip-frame placements) and from the
-scene; nothing about a robot is re-typed. Link capsules and spheres against
-boxes, spheres, capsules and cylinders are computed in the kernel; any other pair
-(a mesh, a cylinder link) is computed by Coal afterwards. Rows the kernel flags as
+scene; nothing about a robot is re-typed. Link capsules, spheres and convex hulls
+(a mesh's, :mod:`~multipreview.kernels.hull`) against boxes, spheres, capsules and
+cylinders are computed in the kernel; any other pair (a mesh kept as a mesh, a
+mesh obstacle) is computed by Coal afterwards. Rows the kernel flags as
 numerically delicate are recomputed by the reference backend.
 """
 
@@ -21,14 +22,8 @@ from numpy.typing import NDArray
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator.base import Evaluator, LinkGeometry, LinkShape, register_backend
 from multipreview.evaluator.reference import SceneDistances
+from multipreview.kernels import OBS_BOX, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER, OBS_SPHERE
 from multipreview.kernels import amsip as K
-from multipreview.kernels.distance import (
-    OBS_BOX,
-    OBS_CAPSULE,
-    OBS_CYLINDER,
-    OBS_OTHER,
-    OBS_SPHERE,
-)
 from multipreview.kernels.model import model_arrays
 from multipreview.kinematics import Configuration, TaskSpace
 from multipreview.robot import Robot
@@ -75,7 +70,9 @@ class FastEvaluator(Evaluator):
             )
         self.threads = max_threads if threads is None else int(threads)
 
-        caps, analytic_link = _link_capsules(self.shapes)
+        caps, analytic_caps = _link_capsules(self.shapes)
+        hulls, analytic_hulls = _link_hulls(self.shapes)
+        analytic_link = [c or h for c, h in zip(analytic_caps, analytic_hulls, strict=True)]
         obstacles, analytic_obs = _obstacles(scene)
         chain = model_arrays(robot)
         #: the kernel's fixed inputs (a flat NamedTuple: it enters parallel loops)
@@ -88,6 +85,7 @@ class FastEvaluator(Evaluator):
             rows=self.task.rows.astype(np.int64),
             generic=self.generic_ranks.astype(np.int64),
             **caps,
+            **hulls,
             **obstacles,
             closed_form=bool(closed_form),
         )
@@ -171,6 +169,55 @@ def _link_capsules(
         "cap_b": np.array([c[2] for c in caps], dtype=float).reshape(-1, 3),
         "cap_r": np.array([c[3] for c in caps], dtype=float),
         "cap_link": np.array([c[4] for c in caps], dtype=np.int64),
+    }
+    return arrays, analytic
+
+
+def _link_hulls(
+    shapes: list[LinkShape],
+) -> tuple[dict[str, NDArray[Any]], list[bool]]:
+    """The kernel's hull arrays (``hull_*``) of the link shapes, and which shapes they cover.
+
+    A Coal ``Convex`` (a mesh's hull, Coal's qhull) gives its vertices, their
+    neighbours along its edges and its faces' unit normals, placed in the joint
+    frame; each face's offset is the largest ``n . v`` over the vertices (so the hull
+    is ``n . x <= c``, whatever Coal's sign convention for its own offsets), the
+    centre the vertices' mean and the radius the farthest vertex from it.
+    """
+    verts, normals, offsets, centres, joints, links, nbrs = [], [], [], [], [], [], []
+    vstart, fstart, analytic = [0], [0], []
+    for s in shapes:
+        g = s.geometry
+        if not isinstance(g, coal.Convex) or g.getSweptSphereRadius() != 0.0:
+            analytic.append(False)
+            continue
+        R, p = s.placement.rotation, s.placement.translation
+        V = np.asarray(g.points(), dtype=float) @ R.T + p
+        N = np.asarray(g.normals(), dtype=float).reshape(-1, 3) @ R.T
+        nbrs += [[vstart[-1] + int(i) for i in g.neighbors(k)] for k in range(V.shape[0])]
+        verts.append(V)
+        normals.append(N)
+        offsets.append(np.max(N @ V.T, axis=1))
+        centres.append(V.mean(axis=0))
+        vstart.append(vstart[-1] + V.shape[0])
+        fstart.append(fstart[-1] + N.shape[0])
+        joints.append(s.joint)
+        links.append(s.link)
+        analytic.append(True)
+    arrays = {
+        "hull_joint": np.array(joints, dtype=np.int64),
+        "hull_link": np.array(links, dtype=np.int64),
+        "hull_vstart": np.array(vstart, dtype=np.int64),
+        "hull_v": np.concatenate(verts) if verts else np.zeros((0, 3)),
+        "hull_nbr_start": np.cumsum([0] + [len(n) for n in nbrs], dtype=np.int64),
+        "hull_nbr": np.array([i for n in nbrs for i in n], dtype=np.int64),
+        "hull_fstart": np.array(fstart, dtype=np.int64),
+        "hull_n": np.concatenate(normals) if normals else np.zeros((0, 3)),
+        "hull_c": np.concatenate(offsets) if offsets else np.zeros(0),
+        "hull_centre": np.array(centres, dtype=float).reshape(-1, 3),
+        "hull_radius": np.array(
+            [np.max(np.linalg.norm(V - c, axis=1)) for V, c in zip(verts, centres, strict=True)]
+        ),
     }
     return arrays, analytic
 

@@ -6,7 +6,8 @@
 - :mod:`~multipreview.kernels.linalg`: small dense solves, Householder null space,
   singular values;
 - :mod:`~multipreview.kernels.chart`: the redundancy chart's Newton solve, batched;
-- :mod:`~multipreview.kernels.distance`: closed-form capsule-obstacle distances;
+- :mod:`~multipreview.kernels.distance`: closed-form capsule-obstacle distances, and
+  the link hulls' (:mod:`~multipreview.kernels.hull`: GJK);
 - :mod:`~multipreview.kernels.amsip`: the fused AMSIP evaluator pass per configuration;
 - :mod:`~multipreview.kernels.clearing`: clearing niching of the GA;
 - :mod:`~multipreview.kernels.peaks`: the GA's peaks with their hill-valley tests;
@@ -42,6 +43,10 @@ from typing import Any
 
 #: Chart status codes of the compiled solver (= ``multipreview.chart.IKStatus``).
 CONVERGED, JOINT_LIMIT, NO_CONVERGENCE = 0, 1, 2
+
+#: Obstacle kinds of the distance kernels (:mod:`~multipreview.kernels.distance`,
+#: :mod:`~multipreview.kernels.hull`); ``OBS_OTHER`` (a mesh) is left to Coal.
+OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER = 0, 1, 2, 3, -1
 
 #: ``njit`` options of a kernel that allocates nothing: no reference counting
 #: (``_nrt`` is numba's flag for it).

@@ -41,6 +41,15 @@ class AmsipProblem(NamedTuple):
         cap_a, cap_b: ``(C, 3)`` capsule segment ends in the joint frame [m].
         cap_r: ``(C,)`` capsule radii [m].
         cap_link: ``(C,)`` 0-based link of each capsule.
+        hull_joint, hull_link: ``(H,)`` joint id and 0-based link of each link hull.
+        hull_vstart, hull_fstart: ``(H + 1,)`` where each hull's vertices and faces start.
+        hull_v: ``(V, 3)`` the hulls' vertices in their joint frames [m].
+        hull_nbr_start, hull_nbr: each vertex's neighbours along its hull's edges (CSR,
+            indices into hull_v).
+        hull_n, hull_c: ``(F, 3)``, ``(F,)`` face normals (outward, unit) and offsets
+            [m]: a hull is ``n . x <= c`` over its faces (joint frame).
+        hull_centre: ``(H, 3)`` a point inside each hull (its vertices' mean) [m].
+        hull_radius: ``(H,)`` the farthest vertex from it [m].
         obs_kind: ``(O,)`` ``OBS_*`` kinds of :mod:`~multipreview.kernels.distance`.
         obs_R, obs_p: ``(O, 3, 3)``, ``(O, 3)`` obstacle placements [m].
         obs_param: ``(O, 3)`` half sizes, or radius and half length [m].
@@ -61,6 +70,17 @@ class AmsipProblem(NamedTuple):
     cap_b: NDArray[np.float64]
     cap_r: NDArray[np.float64]
     cap_link: NDArray[np.int64]
+    hull_joint: NDArray[np.int64]
+    hull_link: NDArray[np.int64]
+    hull_vstart: NDArray[np.int64]
+    hull_v: NDArray[np.float64]
+    hull_nbr_start: NDArray[np.int64]
+    hull_nbr: NDArray[np.int64]
+    hull_fstart: NDArray[np.int64]
+    hull_n: NDArray[np.float64]
+    hull_c: NDArray[np.float64]
+    hull_centre: NDArray[np.float64]
+    hull_radius: NDArray[np.float64]
     obs_kind: NDArray[np.int64]
     obs_R: NDArray[np.float64]
     obs_p: NDArray[np.float64]

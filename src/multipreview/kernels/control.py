@@ -68,8 +68,9 @@ class LawProblem(NamedTuple):
             (:class:`~multipreview.kernels.model.ModelArrays`).
         rows: ``(m,)`` task rows of the 6-row hand Jacobian.
         red: ``(k,)`` indices of the redundant joints.
-        cap_joint, cap_a, cap_b, cap_r, cap_link, obs_kind, obs_R, obs_p, obs_param:
-            link capsules and obstacles (:class:`~multipreview.kernels.amsip.AmsipProblem`).
+        cap_joint, cap_a, cap_b, cap_r, cap_link, hull_*, obs_kind, obs_R, obs_p,
+            obs_param: link capsules, link hulls and obstacles
+            (:class:`~multipreview.kernels.amsip.AmsipProblem`).
         n_links: L, the links with a distance.
         lower, upper, vmax: ``(n,)`` joint limits [rad] and speed limits [rad/s].
         d_s: the safety distance [m].
@@ -90,6 +91,17 @@ class LawProblem(NamedTuple):
     cap_b: NDArray[np.float64]
     cap_r: NDArray[np.float64]
     cap_link: NDArray[np.int64]
+    hull_joint: NDArray[np.int64]
+    hull_link: NDArray[np.int64]
+    hull_vstart: NDArray[np.int64]
+    hull_v: NDArray[np.float64]
+    hull_nbr_start: NDArray[np.int64]
+    hull_nbr: NDArray[np.int64]
+    hull_fstart: NDArray[np.int64]
+    hull_n: NDArray[np.float64]
+    hull_c: NDArray[np.float64]
+    hull_centre: NDArray[np.float64]
+    hull_radius: NDArray[np.float64]
     obs_kind: NDArray[np.int64]
     obs_R: NDArray[np.float64]
     obs_p: NDArray[np.float64]
@@ -424,6 +436,25 @@ def potentials(fr, prob):
     return link_potentials(distances(fr, prob), prob.d_s)
 
 
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
+def _point_reach(fr, f, j, e0, e1, e2):
+    """``|a_j x r| / |a_j|``: how far the point ``e`` of frame f is from joint j's axis [m]."""
+    a0, a1, a2 = fr.aw[j, 0], fr.aw[j, 1], fr.aw[j, 2]
+    R, p, o = fr.Rw[f], fr.pw[f], fr.pw[j]
+    r0 = p[0] - o[0] + R[0, 0] * e0 + R[0, 1] * e1 + R[0, 2] * e2
+    r1 = p[1] - o[1] + R[1, 0] * e0 + R[1, 1] * e1 + R[1, 2] * e2
+    r2 = p[2] - o[2] + R[2, 0] * e0 + R[2, 1] * e1 + R[2, 2] * e2
+    c0, c1, c2 = r1 * a2 - r2 * a1, r2 * a0 - r0 * a2, r0 * a1 - r1 * a0
+    return math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
+def _axis_length(fr, j):
+    """``|a_j|``: a prismatic joint j moves every point beyond it this far per metre."""
+    a0, a1, a2 = fr.aw[j, 0], fr.aw[j, 1], fr.aw[j, 2]
+    return math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+
+
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def _reach(fr, cc, j, prob):
     """The most a point of capsule ``cc`` moves per unit of joint j [m/rad, m/m] (0: j beyond it).
@@ -435,19 +466,29 @@ def _reach(fr, cc, j, prob):
     f = prob.cap_joint[cc] - 1
     if j > f:
         return 0.0
-    a0, a1, a2 = fr.aw[j, 0], fr.aw[j, 1], fr.aw[j, 2]
-    na = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
     if prob.prismatic[j]:
-        return na
+        return _axis_length(fr, j)
     best = 0.0
     for end in (prob.cap_a, prob.cap_b):
-        e0, e1, e2 = end[cc, 0], end[cc, 1], end[cc, 2]
-        R, p, o = fr.Rw[f], fr.pw[f], fr.pw[j]
-        r0 = p[0] - o[0] + R[0, 0] * e0 + R[0, 1] * e1 + R[0, 2] * e2
-        r1 = p[1] - o[1] + R[1, 0] * e0 + R[1, 1] * e1 + R[1, 2] * e2
-        r2 = p[2] - o[2] + R[2, 0] * e0 + R[2, 1] * e1 + R[2, 2] * e2
-        c0, c1, c2 = r1 * a2 - r2 * a1, r2 * a0 - r0 * a2, r0 * a1 - r1 * a0
-        best = max(best, math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / na)
+        best = max(best, _point_reach(fr, f, j, end[cc, 0], end[cc, 1], end[cc, 2]))
+    return best
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _hull_reach(fr, hh, j, prob):
+    """:func:`_reach` of link hull ``hh``: rho is largest at a vertex (convex, as above).
+
+    A hull's signed distance is 1-Lipschitz in its vertices' positions, as a
+    capsule's is in its segment's.
+    """
+    f = prob.hull_joint[hh] - 1
+    if j > f:
+        return 0.0
+    if prob.prismatic[j]:
+        return _axis_length(fr, j)
+    best, V = 0.0, prob.hull_v
+    for k in range(prob.hull_vstart[hh], prob.hull_vstart[hh + 1]):
+        best = max(best, _point_reach(fr, f, j, V[k, 0], V[k, 1], V[k, 2]))
     return best
 
 
@@ -457,7 +498,7 @@ def gradient_bound(fr, i, d_i, vm, prob):
 
     A link's signed distance is a minimum of capsule distances, each 1-Lipschitz in
     the capsule's points, so a step h of joint j changes it by at most
-    ``Delta_j = rho_j h`` (:func:`_reach`, the largest over the link's capsules); on
+    ``Delta_j = rho_j h`` (:func:`_reach`, the largest over the link's capsules and hulls); on
     ``[d_i - Delta_j, d_i + Delta_j]`` the potential's slope is at most
     ``2000 (d_s - max(d_i - Delta_j, -1)) / d_s^2`` (:func:`_potential`), so the
     central difference of joint j is at most ``rho_j`` times that. NaN: no bound.
@@ -468,6 +509,9 @@ def gradient_bound(fr, i, d_i, vm, prob):
         for cc in range(prob.cap_joint.size):
             if prob.cap_link[cc] == i:
                 rho = max(rho, _reach(fr, cc, j, prob))
+        for hh in range(prob.hull_joint.size):
+            if prob.hull_link[hh] == i:
+                rho = max(rho, _hull_reach(fr, hh, j, prob))
         low = max(d_i - rho * prob.h, -1.0)
         total += vm[j] * rho * 2000.0 * max(prob.d_s - low, 0.0) / (prob.d_s * prob.d_s)
     return total
@@ -488,6 +532,9 @@ def potential_gradient(q, fr0, links, prob):
     for cc in range(prob.cap_joint.size):
         if links[prob.cap_link[cc]]:
             last = max(last, prob.cap_joint[cc])
+    for hh in range(prob.hull_joint.size):
+        if links[prob.hull_link[hh]]:
+            last = max(last, prob.hull_joint[hh])
     last = min(n, last)
     G = np.zeros((L, n))
     if last == 0:

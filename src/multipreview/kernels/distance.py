@@ -5,7 +5,9 @@ radius r, a capsule or a cylinder of radius r and half length l along z. Link
 capsules are segments with a radius. All distances are in metres, negative when
 penetrating. Boxes, spheres and capsules have closed forms; a cylinder's distance
 is the minimum of its (convex) signed distance function along the segment, found
-by golden-section search. Tests hold these to brute force and to Coal.
+by golden-section search. Link convex hulls (a mesh's) go through
+:mod:`~multipreview.kernels.hull` (:func:`hull_distance`). Tests hold these to brute
+force and to Coal.
 """
 
 from __future__ import annotations
@@ -17,10 +19,17 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from multipreview.kernels import NO_NRT
+from multipreview.kernels import (
+    NO_NRT,
+    OBS_BOX,
+    OBS_CAPSULE,
+    OBS_CYLINDER,
+    OBS_OTHER,
+    OBS_SPHERE,
+)
+from multipreview.kernels.hull import HullArrays, core_gjk, core_separation
 
-#: Obstacle kinds handled in the kernel; others are left to Coal.
-OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER = 0, 1, 2, 3, -1
+__all__ = ["OBS_BOX", "OBS_CAPSULE", "OBS_CYLINDER", "OBS_OTHER", "OBS_SPHERE"]
 
 #: Golden-section steps of :func:`segment_cylinder_sdf`: the bracket shrinks to
 #: 0.618^90 ~ 1e-19 of the segment, below double precision.
@@ -36,6 +45,10 @@ class DistanceScratch(NamedTuple):
         h: ``(3,)`` a box's half sizes [m].
         z0, z1: ``(3,)`` an obstacle segment's ends [m].
         tsort: ``(8,)`` sorted breakpoints of :func:`segment_box_sdf`.
+        hm, ht: ``(3, 3)``, ``(3,)`` a hull's placement in an obstacle's frame.
+        hs, hg, hv: ``(4, 3)``, ``(3, 4)``, ``(3,)`` GJK's simplex, Gram system and
+            closest point (:func:`~multipreview.kernels.hull.core_gjk`).
+        hc: ``(3,)`` a hull's centre in the world [m].
     """
 
     wa: NDArray[np.float64]
@@ -46,6 +59,12 @@ class DistanceScratch(NamedTuple):
     z0: NDArray[np.float64]
     z1: NDArray[np.float64]
     tsort: NDArray[np.float64]
+    hm: NDArray[np.float64]
+    ht: NDArray[np.float64]
+    hs: NDArray[np.float64]
+    hg: NDArray[np.float64]
+    hv: NDArray[np.float64]
+    hc: NDArray[np.float64]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -60,6 +79,12 @@ def distance_scratch():
         np.empty(3),
         np.empty(3),
         np.empty(8),
+        np.empty((3, 3)),
+        np.empty(3),
+        np.empty((4, 3)),
+        np.empty((3, 4)),
+        np.empty(3),
+        np.empty(3),
     )
 
 
@@ -216,8 +241,11 @@ def _point_segment2(
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
-def _closest_parameters(a, e, f, c, bb):
-    """Ericson's closest-point parameters (s, t) of two segments from their dot products."""
+def _closest_parameters(a, e, f, c, bb, denom):
+    """Ericson's closest-point parameters (s, t) of two segments from their dot products.
+
+    ``denom`` is ``|d1 x d2|^2``, written ``a e - bb^2`` by Ericson.
+    """
     eps = 1e-300
     if a <= eps and e <= eps:
         return 0.0, 0.0
@@ -225,7 +253,6 @@ def _closest_parameters(a, e, f, c, bb):
         return 0.0, _clamp01(f / e)
     if e <= eps:
         return _clamp01(-c / a), 0.0
-    denom = a * e - bb * bb
     s = _clamp01((bb * f - c * e) / denom) if denom > 0.0 else 0.0
     t = (bb * s + f) / e
     if t < 0.0:
@@ -233,6 +260,16 @@ def _closest_parameters(a, e, f, c, bb):
     if t > 1.0:
         return _clamp01((bb - c) / a), 1.0
     return s, t
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
+def _pair_distance2(r0, r1, r2, d10, d11, d12, d20, d21, d22, a, e, f, c, bb, denom):
+    """Squared distance of the two segment points :func:`_closest_parameters` gives."""
+    s, t = _closest_parameters(a, e, f, c, bb, denom)
+    x0 = r0 + s * d10 - t * d20
+    x1 = r1 + s * d11 - t * d21
+    x2 = r2 + s * d12 - t * d22
+    return x0 * x0 + x1 * x1 + x2 * x2
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
@@ -246,11 +283,15 @@ def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarr
     f = d20 * r0 + d21 * r1 + d22 * r2
     c = d10 * r0 + d11 * r1 + d12 * r2
     bb = d10 * d20 + d11 * d21 + d12 * d22
-    s, t = _closest_parameters(a, e, f, c, bb)
-    x0 = r0 + s * d10 - t * d20
-    x1 = r1 + s * d11 - t * d21
-    x2 = r2 + s * d12 - t * d22
-    best = x0 * x0 + x1 * x1 + x2 * x2
+    denom = a * e - bb * bb
+    best = _pair_distance2(r0, r1, r2, d10, d11, d12, d20, d21, d22, a, e, f, c, bb, denom)
+    if denom < 1e-6 * a * e:
+        # nearly parallel: a e - bb^2 cancels; the cross product's square does not
+        # (crossing segments at 6e-8 rad were 1e-9 m off, 2026-12-22)
+        x0, x1, x2 = d11 * d22 - d12 * d21, d12 * d20 - d10 * d22, d10 * d21 - d11 * d20
+        cross = x0 * x0 + x1 * x1 + x2 * x2
+        pair = _pair_distance2(r0, r1, r2, d10, d11, d12, d20, d21, d22, a, e, f, c, bb, cross)
+        best = min(best, pair)
     # nearly parallel segments make (s, t) ill-conditioned; an endpoint is then closest
     best = min(best, _point_segment2(p1[0], p1[1], p1[2], p2, d20, d21, d22, e))
     best = min(best, _point_segment2(q1[0], q1[1], q1[2], p2, d20, d21, d22, e))
@@ -364,17 +405,109 @@ def capsule_distance(prob, Rw, pw, ds, cc):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _hull_pair(prob, Rw, pw, ds, hh, o):
+    """Signed distance [m] of link hull ``hh`` to obstacle ``o`` (an analytic one).
+
+    GJK to the obstacle's core, or the largest separation when they touch
+    (:mod:`~multipreview.kernels.hull`), minus the obstacle's radius.
+    """
+    obs_R, obs_p, kind, p = prob.obs_R, prob.obs_p, prob.obs_kind[o], prob.obs_param[o]
+    M, t, j = ds.hm, ds.ht, prob.hull_joint[hh] - 1
+    for r in range(3):  # M = R_o^T R_j, t = R_o^T (p_j - p_o)
+        t[r] = 0.0
+        for e in range(3):
+            t[r] += obs_R[o, e, r] * (pw[j, e] - obs_p[o, e])
+            M[r, e] = 0.0
+            for k in range(3):
+                M[r, e] += obs_R[o, k, r] * Rw[j, k, e]
+    H = HullArrays(prob.hull_v, prob.hull_nbr_start, prob.hull_nbr, prob.hull_n, prob.hull_c)
+    c, v0 = prob.hull_centre[hh], prob.hull_vstart[hh]
+    dd = core_gjk(H, v0, c, M, t, kind, p, ds.hs, ds.hg, ds.hv)
+    if dd < 0.0:
+        f0, f1 = prob.hull_fstart[hh], prob.hull_fstart[hh + 1]
+        dd = core_separation(H, v0, f0, f1, c, M, t, kind, p)
+    return dd - (p[0] if kind in (OBS_SPHERE, OBS_CAPSULE) else 0.0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _hull_bound(prob, cw, hh, o):
+    """A lower bound [m] of hull ``hh``'s distance to obstacle ``o``, from its bounding ball.
+
+    ``cw`` is the hull's centre in the world; the ball of radius ``hull_radius``
+    about it holds the hull. When the bound is > 0 the two are apart.
+    """
+    R, q, kind, p = prob.obs_R, prob.obs_p, prob.obs_kind[o], prob.obs_param[o]
+    x0 = (
+        R[o, 0, 0] * (cw[0] - q[o, 0])
+        + R[o, 1, 0] * (cw[1] - q[o, 1])
+        + R[o, 2, 0] * (cw[2] - q[o, 2])
+    )
+    x1 = (
+        R[o, 0, 1] * (cw[0] - q[o, 0])
+        + R[o, 1, 1] * (cw[1] - q[o, 1])
+        + R[o, 2, 1] * (cw[2] - q[o, 2])
+    )
+    x2 = (
+        R[o, 0, 2] * (cw[0] - q[o, 0])
+        + R[o, 1, 2] * (cw[1] - q[o, 1])
+        + R[o, 2, 2] * (cw[2] - q[o, 2])
+    )
+    if kind == OBS_BOX:
+        core = point_box_sdf(x0, x1, x2, p)
+    elif kind == OBS_CYLINDER:
+        core = point_cylinder_sdf(x0, x1, x2, p[0], p[1])
+    else:  # a sphere's point, a capsule's segment (half length p[1]; 0 for a sphere)
+        z = 0.0 if kind == OBS_SPHERE else max(-p[1], min(p[1], x2))
+        core = math.sqrt(x0 * x0 + x1 * x1 + (x2 - z) * (x2 - z)) - p[0]
+    return core - prob.hull_radius[hh]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def hull_distance(prob, Rw, pw, ds, hh, cutoff):
+    """``min(cutoff, d)``, d the signed distance [m] of link hull ``hh`` to the analytic obstacles.
+
+    ``prob`` carries the hulls ``hull_*`` (:class:`~multipreview.kernels.amsip.AmsipProblem`)
+    and the obstacles ``obs_*``. The obstacle with the smallest :func:`_hull_bound`
+    goes first; an obstacle whose bound is > 0 and >= the smallest distance so far
+    is skipped (it cannot be nearer), so the minimum is the one every pair gives.
+    """
+    cw, c, j = ds.hc, prob.hull_centre[hh], prob.hull_joint[hh] - 1
+    for r in range(3):
+        cw[r] = pw[j, r] + Rw[j, r, 0] * c[0] + Rw[j, r, 1] * c[1] + Rw[j, r, 2] * c[2]
+    first, low = -1, np.inf
+    for o in range(prob.obs_kind.shape[0]):
+        if prob.obs_kind[o] != OBS_OTHER:
+            lb = _hull_bound(prob, cw, hh, o)
+            if lb < low:
+                first, low = o, lb
+    if first < 0:
+        return cutoff
+    best = min(cutoff, _hull_pair(prob, Rw, pw, ds, hh, first))
+    for o in range(prob.obs_kind.shape[0]):
+        if o == first or prob.obs_kind[o] == OBS_OTHER:
+            continue
+        lb = _hull_bound(prob, cw, hh, o)
+        if lb > 0.0 and lb >= best:
+            continue
+        best = min(best, _hull_pair(prob, Rw, pw, ds, hh, o))
+    return best
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def link_distances(prob, Rw, pw, ds, dist_out):
     """Each intermediate link's signed distance to the analytic obstacles into ``dist_out``.
 
-    The minimum of :func:`capsule_distance` over the link's capsules; a link without
-    a capsule gets +inf.
+    The minimum of :func:`capsule_distance` over the link's capsules and of
+    :func:`hull_distance` over its hulls; a link with neither gets +inf.
     """
     for i in range(dist_out.shape[0]):
         dist_out[i] = np.inf
     for cc in range(prob.cap_joint.shape[0]):
         li = prob.cap_link[cc]
         dist_out[li] = min(dist_out[li], capsule_distance(prob, Rw, pw, ds, cc))
+    for hh in range(prob.hull_joint.shape[0]):
+        li = prob.hull_link[hh]
+        dist_out[li] = hull_distance(prob, Rw, pw, ds, hh, dist_out[li])
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
@@ -387,3 +520,7 @@ def some_link_distances(prob, Rw, pw, ds, links, dist_out):
         li = prob.cap_link[cc]
         if links[li]:
             dist_out[li] = min(dist_out[li], capsule_distance(prob, Rw, pw, ds, cc))
+    for hh in range(prob.hull_joint.shape[0]):
+        li = prob.hull_link[hh]
+        if links[li]:
+            dist_out[li] = hull_distance(prob, Rw, pw, ds, hh, dist_out[li])

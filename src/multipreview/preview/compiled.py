@@ -50,6 +50,9 @@ class LawStatus(IntFlag):
     OVERFLOW = K.LAW_OVERFLOW
 
 
+#: Prefixes of the evaluator problem's fields the law takes: link capsules, hulls, obstacles.
+SHAPE_FIELDS = ("cap_", "hull_", "obs_")
+
 #: The row sources of the status bits, named as ``Controller.barriers`` names them.
 _SOURCES = {
     LawStatus.SPEED: "speed",
@@ -228,7 +231,7 @@ class CompiledLaw:
         fields = K.LawProblem._fields
         self.problem = K.LawProblem(
             **{f: getattr(chart, f) for f in fields if f in chart._fields},  # chain, joints
-            **{f: getattr(ev.problem, f) for f in fields if f.startswith(("cap_", "obs_"))},
+            **{f: getattr(ev.problem, f) for f in fields if f.startswith(SHAPE_FIELDS)},
             n_links=int(ev.n_links),
             vmax=np.ascontiguousarray(robot.velocity_limit, dtype=float),
             d_s=float(ev.scene.safety_distance),

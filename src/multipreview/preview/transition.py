@@ -36,6 +36,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
+import coal
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
@@ -43,6 +44,7 @@ from numpy.typing import NDArray
 from multipreview.chart import TargetBatch
 from multipreview.config import check_fields, require
 from multipreview.evaluator import link_shapes
+from multipreview.evaluator.base import LinkShape
 from multipreview.evaluator.fast import analytic_distances
 from multipreview.field import ChartField
 from multipreview.path import HandPath
@@ -91,11 +93,27 @@ class MoveCheck(NamedTuple):
     min_distance: float
 
 
+def _shape_radius(shape: LinkShape) -> float:
+    """A link shape's radius for :func:`lipschitz_radii` [m]."""
+    if isinstance(shape.geometry, coal.Convex):
+        points = np.asarray(shape.geometry.points(), dtype=float)
+        return float(
+            np.max(
+                np.linalg.norm(
+                    points @ shape.placement.rotation.T + shape.placement.translation, axis=1
+                )
+            )
+        )
+    return float(getattr(shape.geometry, "radius", 0.0))
+
+
 def lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
     """``(n,)`` r_j: how far a link point can be from joint j's axis [m] (bound).
 
     The chain length from joint j's origin to the tip of the last intermediate link,
-    plus the largest collision radius; rigid link lengths do not depend on q.
+    plus the largest collision radius; rigid link lengths do not depend on q. A
+    convex hull's radius is its farthest vertex from its joint's origin (it need
+    not hug the chain as a link capsule does).
     """
     data = robot.model.createData()
     q0 = robot.neutral()
@@ -104,9 +122,7 @@ def lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
     joints = [data.oMi[i].translation for i in range(1, robot.nq + 1)]
     tips = [data.oMf[f].translation for f in robot.tip_frame_ids]
     seg = np.array([np.linalg.norm(tips[i] - joints[i]) for i in range(robot.nq - 1)])
-    radius = max(
-        (float(getattr(s.geometry, "radius", 0.0)) for s in link_shapes(robot)), default=0.0
-    )
+    radius = max((_shape_radius(s) for s in link_shapes(robot)), default=0.0)
     tail = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])
     return np.asarray(tail + radius)
 

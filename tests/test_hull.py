@@ -1,0 +1,212 @@
+"""The link hulls' distance kernel (``kernels/hull.py``) against Coal, brute force and bounds.
+
+On example-robot-data's Panda loaded from ``panda.urdf`` (mesh collision shapes, so
+each link is the convex hull of its mesh), against one obstacle of each kind.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+from numba import njit
+
+from multipreview import load_robot
+from multipreview.evaluator import link_shapes, make_evaluator
+from multipreview.evaluator.fast import analytic_distances
+from multipreview.kernels import control as C
+from multipreview.kernels import distance as D
+from multipreview.kernels.hull import HullArrays, _hull_support
+from multipreview.kernels.kinematics import chain_frames, frames_scratch
+from multipreview.potential import MAX_PENETRATION
+from multipreview.preview.compiled import CompiledLaw
+from multipreview.preview.transition import lipschitz_radii
+from multipreview.robot import erd_robot_names
+from multipreview.scenario import load_scenario
+from multipreview.scene import parse_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+
+TASK = "x y z wy wz"
+SHAPES = {
+    "box": {"type": "box", "size": [0.2, 0.3, 0.1], "xyz": [0.3, 0.3, 0.3], "rpy": [0.2, 0.3, 0.4]},
+    "sphere": {"type": "sphere", "radius": 0.15, "xyz": [0.25, -0.2, 0.5]},
+    "capsule": {"type": "capsule", "radius": 0.05, "length": 0.4, "xyz": [-0.3, 0.3, 0.5],
+                "rpy": [1.0, 0.3, 0.0]},
+    "cylinder": {"type": "cylinder", "radius": 0.1, "length": 1.0, "xyz": [0.5, 0.2, 0.5],
+                 "rpy": [0.3, 0.1, 0.0]},
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def hull_panda():
+    return load_robot(str(erd_robot_names()["panda"]))
+
+
+def _scene(*kinds: str):
+    shapes = [{"name": k, **SHAPES[k]} for k in kinds]
+    return parse_scene({"safety_distance": 0.1, "shapes": shapes}, Path("inline.toml"))
+
+
+@pytest.mark.parametrize("kind", sorted(SHAPES))
+def test_hull_distances_are_coals(hull_panda, kind):
+    """Apart: Coal's distance (to 1e-8 m; Coal's tolerance is 1e-10). Touching: the same
+    sign, and never above Coal's signed distance (the kernel's value there is a lower
+    bound of minus the penetration depth) where Coal's EPA gave an answer."""
+    scene = _scene(kind)
+    fast = make_evaluator(hull_panda, TASK, scene, "fast")
+    assert not fast.coal_pairs and analytic_distances(fast)
+    Q = hull_panda.random_configurations(300, np.random.default_rng(7))
+    a = fast.evaluate(Q).distances
+    b = make_evaluator(hull_panda, TASK, scene, "reference").evaluate(Q).distances
+    clear = b > 1e-9
+    assert clear.sum() > 100 and (b < 0).sum() > 10, kind  # both cases are exercised
+    np.testing.assert_allclose(a[clear], b[clear], rtol=0, atol=1e-8)
+    assert np.array_equal(np.sign(a), np.sign(b)), kind
+    pen = (b < 0) & (b > -MAX_PENETRATION)  # -MAX_PENETRATION: Coal's EPA failed
+    assert np.all(a[pen] <= b[pen] + 1e-9), kind
+
+
+@njit
+def _supports(prob, D_, start):
+    """The hill-climbing support vertex of each direction (identity placement)."""
+    H = HullArrays(prob.hull_v, prob.hull_nbr_start, prob.hull_nbr, prob.hull_n, prob.hull_c)
+    M, t, out = np.eye(3), np.zeros(3), np.empty(D_.shape[0], dtype=np.int64)
+    for i in range(D_.shape[0]):
+        out[i] = _hull_support(H, start, M, t, D_[i, 0], D_[i, 1], D_[i, 2])[3]
+    return out
+
+
+def test_hill_climbing_finds_the_farthest_vertex(hull_panda):
+    """From any start vertex, the support along a direction is the brute-force argmax."""
+    prob = make_evaluator(hull_panda, TASK, _scene("box"), "fast").problem
+    rng = np.random.default_rng(3)
+    dirs = rng.normal(size=(400, 3))
+    for hh in range(prob.hull_joint.size):
+        v0, v1 = prob.hull_vstart[hh], prob.hull_vstart[hh + 1]
+        V = prob.hull_v[v0:v1]
+        for start in (v0, v0 + (v1 - v0) // 2, v1 - 1):
+            k = _supports(prob, dirs, start)
+            assert np.all((k >= v0) & (k < v1))
+            values = dirs @ V.T
+            got = values[np.arange(dirs.shape[0]), k - v0]
+            assert np.all(got >= np.max(values, axis=1) - 1e-15), (hh, start)
+
+
+@njit
+def _pairs(Q, prob):
+    """``(N, L)`` link distances as the minimum over every hull-obstacle pair (no culling)."""
+    fr, ds = frames_scratch(Q.shape[1]), D.distance_scratch()
+    out = np.full((Q.shape[0], prob.hull_link.max() + 1), np.inf)
+    for i in range(Q.shape[0]):
+        chain_frames(Q[i], prob, fr)
+        for hh in range(prob.hull_joint.size):
+            for o in range(prob.obs_kind.size):
+                d = D._hull_pair(prob, fr.Rw, fr.pw, ds, hh, o)
+                out[i, prob.hull_link[hh]] = min(out[i, prob.hull_link[hh]], d)
+    return out
+
+
+def test_skipping_far_obstacles_changes_no_distance(hull_panda):
+    """The bounding-ball culling of ``hull_distance`` gives, bit for bit, the minimum over
+    every pair; and it does skip (a scene of four obstacles, most of them far)."""
+    ev = make_evaluator(hull_panda, TASK, _scene(*sorted(SHAPES)), "fast")
+    Q = hull_panda.random_configurations(300, np.random.default_rng(8))
+    got = ev.evaluate(Q).distances
+    want = _pairs(Q, ev.problem)[:, : got.shape[1]]
+    assert np.array_equal(got, want)
+    prob, fr = ev.problem, frames_scratch(Q.shape[1])
+    skipped = 0
+    for q in Q[:50]:
+        chain_frames(q, prob, fr)
+        for hh in range(prob.hull_joint.size):
+            for o in range(prob.obs_kind.size):
+                skipped += D._hull_bound(prob, _centre(prob, fr, hh), hh, o) > 0.2
+    assert skipped > 100
+
+
+def _centre(prob, fr, hh):
+    j = prob.hull_joint[hh] - 1
+    return fr.pw[j] + fr.Rw[j] @ prob.hull_centre[hh]
+
+
+def test_the_bounding_ball_bound_is_below_coals_distance(hull_panda):
+    """``_hull_bound`` (the centre's distance to the obstacle minus the ball's radius) is a
+    lower bound of the hull's distance, per pair, against Coal."""
+    scene = _scene(*sorted(SHAPES))
+    ev = make_evaluator(hull_panda, TASK, scene, "fast")
+    shapes, prob = link_shapes(hull_panda), ev.problem
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    data = hull_panda.model.createData()
+    fr = frames_scratch(hull_panda.nq)
+    for q in hull_panda.random_configurations(40, np.random.default_rng(9)):
+        pin.forwardKinematics(hull_panda.model, data, q)
+        chain_frames(q, prob, fr)
+        for hh, s in enumerate(shapes):
+            T = coal.Transform3s(data.oMi[s.joint] * s.placement)
+            for o, obs in enumerate(scene.shapes):
+                res = coal.DistanceResult()
+                d = coal.distance(
+                    s.geometry, T, obs.coal_geometry(), coal.Transform3s(obs.placement), req, res
+                )
+                assert D._hull_bound(prob, _centre(prob, fr, hh), hh, o) <= d + 1e-9
+
+
+def test_a_hull_link_moves_no_faster_than_the_transition_checks_radii(hull_panda):
+    """``lipschitz_radii`` bound how far a hull's vertices move: a step of joint j moves
+    none by more than ``r_j |dq_j|`` (the certification of a move rests on it). A hull
+    reaches beyond its chain segment: with the capsules' radius (0 for a hull) the
+    Panda's fifth and sixth joints move vertices 1.6 times as far as their radii."""
+    r = lipschitz_radii(hull_panda)
+    shapes, model = link_shapes(hull_panda), hull_panda.model
+    da, db = model.createData(), model.createData()
+    worst = np.zeros(hull_panda.nq)
+    for q in hull_panda.random_configurations(30, np.random.default_rng(4)):
+        pin.forwardKinematics(model, da, q)
+        for j in range(hull_panda.nq):
+            dq = np.zeros(q.size)
+            dq[j] = 0.01
+            pin.forwardKinematics(model, db, q + dq)
+            for s in shapes:
+                V = np.asarray(s.geometry.points()) @ s.placement.rotation.T
+                V = V + s.placement.translation
+                xa = V @ da.oMi[s.joint].rotation.T + da.oMi[s.joint].translation
+                xb = V @ db.oMi[s.joint].rotation.T + db.oMi[s.joint].translation
+                moved = np.max(np.linalg.norm(xb - xa, axis=1))
+                assert moved <= r[j] * 0.01 + 1e-12, (j, s.name)
+                worst[j] = max(worst[j], moved / (r[j] * 0.01))
+    assert np.all(worst[:-1] > 0.3)  # not vacuous (the last joint moves no link hull)
+
+
+def test_a_hulls_reach_is_its_fastest_vertex(hull_panda):
+    """``_hull_reach`` of hull hh from joint j is its fastest vertex's speed when joint j
+    turns at 1 rad/s (central differences), 0 for a joint beyond its frame."""
+    shapes = link_shapes(hull_panda)
+    model, data = hull_panda.model, hull_panda.model.createData()
+
+    def vertices(q, s):
+        pin.forwardKinematics(model, data, q)
+        V = np.asarray(s.geometry.points()) @ s.placement.rotation.T + s.placement.translation
+        return V @ data.oMi[s.joint].rotation.T + data.oMi[s.joint].translation
+
+    ctrl = _hull_scenario().controller("NoPreview")
+    law = CompiledLaw(ctrl.field, ctrl.gains).problem
+    for q in hull_panda.random_configurations(4, np.random.default_rng(5)):
+        fr = C.frames_at(q, law)
+        for hh, s in enumerate(shapes):
+            for j in range(q.size):
+                e = np.zeros(q.size)
+                e[j] = 1e-6
+                speed = np.max(np.linalg.norm(vertices(q + e, s) - vertices(q - e, s), axis=1))
+                assert abs(C._hull_reach(fr, hh, j, law) - speed / 2e-6) <= 1e-6, (hh, j)
+
+
+def _hull_scenario():
+    """``panda-s0-002`` (a generated suite scene) with the Panda's mesh hulls."""
+    scen = load_scenario(str(ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"))
+    return dataclasses.replace(scen, robot_spec=str(erd_robot_names()["panda"]), meshes="hulls")
