@@ -7,6 +7,7 @@ each link is the convex hull of its mesh), against one obstacle of each kind.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from pathlib import Path
 
 import coal
@@ -65,7 +66,10 @@ def test_hull_distances_are_coals(hull_panda, kind):
     b = make_evaluator(hull_panda, TASK, scene, "reference").evaluate(Q).distances
     clear = b > 1e-9
     assert clear.sum() > 100 and (b < 0).sum() > 10, kind  # both cases are exercised
-    np.testing.assert_allclose(a[clear], b[clear], rtol=0, atol=1e-8)
+    # Coal's own cylinder distance is off by up to 1.25e-6 m (a review, against brute
+    # force, which the kernel met to 2e-8 m); its others to 1e-10
+    atol = 2e-6 if kind == "cylinder" else 1e-8
+    np.testing.assert_allclose(a[clear], b[clear], rtol=0, atol=atol)
     assert np.array_equal(np.sign(a), np.sign(b)), kind
     pen = (b < 0) & (b > -MAX_PENETRATION)  # -MAX_PENETRATION: Coal's EPA failed
     assert np.all(a[pen] <= b[pen] + 1e-9), kind
@@ -113,20 +117,26 @@ def _pairs(Q, prob):
 
 def test_skipping_far_obstacles_changes_no_distance(hull_panda):
     """The bounding-ball culling of ``hull_distance`` gives, bit for bit, the minimum over
-    every pair; and it does skip (a scene of four obstacles, most of them far)."""
+    every pair; and it does skip pairs (most of the four obstacles are far)."""
     ev = make_evaluator(hull_panda, TASK, _scene(*sorted(SHAPES)), "fast")
     Q = hull_panda.random_configurations(300, np.random.default_rng(8))
     got = ev.evaluate(Q).distances
     want = _pairs(Q, ev.problem)[:, : got.shape[1]]
     assert np.array_equal(got, want)
-    prob, fr = ev.problem, frames_scratch(Q.shape[1])
-    skipped = 0
-    for q in Q[:50]:
+    prob, fr, ds = ev.problem, frames_scratch(Q.shape[1]), D.distance_scratch()
+    skipped = pairs = 0
+    for q in Q[:40]:  # the rule of hull_distance, replayed: nearest bound first
         chain_frames(q, prob, fr)
         for hh in range(prob.hull_joint.size):
-            for o in range(prob.obs_kind.size):
-                skipped += D._hull_bound(prob, _centre(prob, fr, hh), hh, o) > 0.2
-    assert skipped > 100
+            bounds = [D._hull_bound(prob, _centre(prob, fr, hh), hh, o) for o in range(4)]
+            best = np.inf
+            for o in np.argsort(bounds, kind="stable"):
+                pairs += 1
+                if bounds[o] > 0 and bounds[o] >= best:
+                    skipped += 1
+                else:
+                    best = min(best, D._hull_pair(prob, fr.Rw, fr.pw, ds, hh, o))
+    assert skipped > 0.3 * pairs
 
 
 def _centre(prob, fr, hh):
@@ -210,3 +220,54 @@ def _hull_scenario():
     """``panda-s0-002`` (a generated suite scene) with the Panda's mesh hulls."""
     scen = load_scenario(str(ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"))
     return dataclasses.replace(scen, robot_spec=str(erd_robot_names()["panda"]), meshes="hulls")
+
+
+def test_the_gradient_bound_holds_for_hull_links():
+    """``gradient_bound`` is at least ``|G_i| . vm`` of the central differences on the
+    Panda's hulls (states on the path, deep ones too), and is NaN (no shortcut) where a
+    step may touch: there the hulls' value jumps."""
+    from test_compiled_law import _deep_states, _states
+
+    scen = _hull_scenario()
+    ctrl = scen.controller("NoPreview")
+    law = CompiledLaw(ctrl.field, ctrl.gains)
+    vm = ctrl.robot.velocity_limit + 0.5
+    rng = np.random.default_rng(12)
+    rows = bounded = 0
+    for q, _, _ in itertools.chain(_states(scen, ctrl, rng, 60), _deep_states(scen, ctrl, rng, 10)):
+        fr = C.frames_at(q, law.problem)
+        d, phi = C.distances(fr, law.problem), C.potentials(fr, law.problem)
+        G = C.potential_gradient(q, fr, phi < 0, law.problem)
+        for i in np.flatnonzero(phi < 0):
+            bound = C.gradient_bound(fr, i, d[i], vm, law.problem)
+            rows += 1
+            if d[i] <= 0.0:
+                assert np.isnan(bound)
+            bounded += not np.isnan(bound)
+            assert not C.bound_implies(-(np.abs(G[i]) @ vm), bound), (q, i)
+    assert rows > 10 and bounded > 0, (rows, bounded)
+    touching = 0
+    for q in ctrl.robot.random_configurations(200, rng):  # links inside an obstacle
+        fr = C.frames_at(q, law.problem)
+        d = C.distances(fr, law.problem)
+        for i in np.flatnonzero(d <= 0.0):
+            touching += 1
+            assert np.isnan(C.gradient_bound(fr, i, d[i], vm, law.problem)), (q, i)
+    assert touching > 5
+
+
+def test_the_pandas_offset_capsules_stay_inside_the_transition_checks_radii(panda):
+    """A capsule keeps its own radius in ``lipschitz_radii``, which assumes it lies along
+    its link; the Panda's primitive model has capsules off their chain segments. Every
+    capsule point stays within r_j of joint j's axis there (300 random configurations)."""
+    r = lipschitz_radii(panda)
+    model, data = panda.model, panda.model.createData()
+    for q in panda.random_configurations(300, np.random.default_rng(0)):
+        pin.forwardKinematics(model, data, q)
+        for s in link_shapes(panda):
+            g, M = s.geometry, data.oMi[s.joint] * s.placement
+            half = getattr(g, "halfLength", 0.0)
+            for e in (M.act(np.array([0.0, 0.0, -half])), M.act(np.array([0.0, 0.0, half]))):
+                for j in range(s.joint):
+                    o, a = data.oMi[j + 1].translation, data.oMi[j + 1].rotation[:, 2]
+                    assert np.linalg.norm(np.cross(a, e - o)) + g.radius <= r[j], (s.name, j)

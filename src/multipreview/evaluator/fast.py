@@ -173,12 +173,17 @@ def _link_capsules(
     return arrays, analytic
 
 
+#: The problem fields of the link hulls (:class:`~multipreview.kernels.amsip.AmsipProblem`).
+HULL_FIELDS = tuple(f for f in K.AmsipProblem._fields if f.startswith("hull_"))
+
+
 def _link_hulls(
     shapes: list[LinkShape],
-) -> tuple[dict[str, NDArray[Any]], list[bool]]:
+) -> tuple[dict[str, Any], list[bool]]:
     """The kernel's hull arrays (``hull_*``) of the link shapes, and which shapes they cover.
 
-    A Coal ``Convex`` (a mesh's hull, Coal's qhull) gives its vertices, their
+    Every field is None when no shape is a hull. A Coal ``Convex`` (a mesh's hull,
+    Coal's qhull) gives its vertices, their
     neighbours along its edges and its faces' unit normals, placed in the joint
     frame; each face's offset is the largest ``n . v`` over the vertices (so the hull
     is ``n . x <= c``, whatever Coal's sign convention for its own offsets), the
@@ -204,16 +209,18 @@ def _link_hulls(
         joints.append(s.joint)
         links.append(s.link)
         analytic.append(True)
+    if not verts:  # None: the kernels compile without the hull code (distance.hull_distances)
+        return dict.fromkeys(HULL_FIELDS), analytic
     arrays = {
         "hull_joint": np.array(joints, dtype=np.int64),
         "hull_link": np.array(links, dtype=np.int64),
         "hull_vstart": np.array(vstart, dtype=np.int64),
-        "hull_v": np.concatenate(verts) if verts else np.zeros((0, 3)),
+        "hull_v": np.concatenate(verts),
         "hull_nbr_start": np.cumsum([0] + [len(n) for n in nbrs], dtype=np.int64),
         "hull_nbr": np.array([i for n in nbrs for i in n], dtype=np.int64),
         "hull_fstart": np.array(fstart, dtype=np.int64),
-        "hull_n": np.concatenate(normals) if normals else np.zeros((0, 3)),
-        "hull_c": np.concatenate(offsets) if offsets else np.zeros(0),
+        "hull_n": np.concatenate(normals),
+        "hull_c": np.concatenate(offsets),
         "hull_centre": np.array(centres, dtype=float).reshape(-1, 3),
         "hull_radius": np.array(
             [np.max(np.linalg.norm(V - c, axis=1)) for V, c in zip(verts, centres, strict=True)]

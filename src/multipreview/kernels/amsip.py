@@ -41,7 +41,9 @@ class AmsipProblem(NamedTuple):
         cap_a, cap_b: ``(C, 3)`` capsule segment ends in the joint frame [m].
         cap_r: ``(C,)`` capsule radii [m].
         cap_link: ``(C,)`` 0-based link of each capsule.
-        hull_joint, hull_link: ``(H,)`` joint id and 0-based link of each link hull.
+        hull_joint, hull_link: ``(H,)`` joint id and 0-based link of each link hull
+            (every ``hull_*`` None for a robot without hulls: the kernels then
+            compile without the hull code).
         hull_vstart, hull_fstart: ``(H + 1,)`` where each hull's vertices and faces start.
         hull_v: ``(V, 3)`` the hulls' vertices in their joint frames [m].
         hull_nbr_start, hull_nbr: each vertex's neighbours along its hull's edges (CSR,
@@ -70,17 +72,17 @@ class AmsipProblem(NamedTuple):
     cap_b: NDArray[np.float64]
     cap_r: NDArray[np.float64]
     cap_link: NDArray[np.int64]
-    hull_joint: NDArray[np.int64]
-    hull_link: NDArray[np.int64]
-    hull_vstart: NDArray[np.int64]
-    hull_v: NDArray[np.float64]
-    hull_nbr_start: NDArray[np.int64]
-    hull_nbr: NDArray[np.int64]
-    hull_fstart: NDArray[np.int64]
-    hull_n: NDArray[np.float64]
-    hull_c: NDArray[np.float64]
-    hull_centre: NDArray[np.float64]
-    hull_radius: NDArray[np.float64]
+    hull_joint: NDArray[np.int64] | None
+    hull_link: NDArray[np.int64] | None
+    hull_vstart: NDArray[np.int64] | None
+    hull_v: NDArray[np.float64] | None
+    hull_nbr_start: NDArray[np.int64] | None
+    hull_nbr: NDArray[np.int64] | None
+    hull_fstart: NDArray[np.int64] | None
+    hull_n: NDArray[np.float64] | None
+    hull_c: NDArray[np.float64] | None
+    hull_centre: NDArray[np.float64] | None
+    hull_radius: NDArray[np.float64] | None
     obs_kind: NDArray[np.int64]
     obs_R: NDArray[np.float64]
     obs_p: NDArray[np.float64]

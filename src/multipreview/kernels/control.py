@@ -13,7 +13,7 @@ is the same method).
 Two shortcuts change no result: where the attraction already meets every row,
 :func:`meets` says so before any row is stacked (``least_change``'s own first test,
 row by row), and a link whose row the speed limits imply by :func:`gradient_bound`
-(a Lipschitz bound from its capsules' reach) gets no central differences.
+(a Lipschitz bound from its shapes' reach) gets no central differences.
 """
 
 from __future__ import annotations
@@ -91,17 +91,17 @@ class LawProblem(NamedTuple):
     cap_b: NDArray[np.float64]
     cap_r: NDArray[np.float64]
     cap_link: NDArray[np.int64]
-    hull_joint: NDArray[np.int64]
-    hull_link: NDArray[np.int64]
-    hull_vstart: NDArray[np.int64]
-    hull_v: NDArray[np.float64]
-    hull_nbr_start: NDArray[np.int64]
-    hull_nbr: NDArray[np.int64]
-    hull_fstart: NDArray[np.int64]
-    hull_n: NDArray[np.float64]
-    hull_c: NDArray[np.float64]
-    hull_centre: NDArray[np.float64]
-    hull_radius: NDArray[np.float64]
+    hull_joint: NDArray[np.int64] | None
+    hull_link: NDArray[np.int64] | None
+    hull_vstart: NDArray[np.int64] | None
+    hull_v: NDArray[np.float64] | None
+    hull_nbr_start: NDArray[np.int64] | None
+    hull_nbr: NDArray[np.int64] | None
+    hull_fstart: NDArray[np.int64] | None
+    hull_n: NDArray[np.float64] | None
+    hull_c: NDArray[np.float64] | None
+    hull_centre: NDArray[np.float64] | None
+    hull_radius: NDArray[np.float64] | None
     obs_kind: NDArray[np.int64]
     obs_R: NDArray[np.float64]
     obs_p: NDArray[np.float64]
@@ -492,16 +492,45 @@ def _hull_reach(fr, hh, j, prob):
     return best
 
 
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _hulls_reach(hull_joint, fr, i, j, prob):
+    """The largest :func:`_hull_reach` over link i's hulls; -1 when it has none.
+
+    ``hull_joint`` is ``prob.hull_joint`` (None: no hulls, the body is pruned).
+    """
+    best = -1.0
+    if hull_joint is None:
+        return best
+    for hh in range(hull_joint.size):
+        if prob.hull_link[hh] == i:
+            best = max(best, _hull_reach(fr, hh, j, prob))
+    return best
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def _hulls_last(hull_joint, links, last, prob):
+    """``last`` raised to the joint of every hull of the ``links`` (None: no hulls)."""
+    if hull_joint is None:
+        return last
+    for hh in range(hull_joint.size):
+        if links[prob.hull_link[hh]]:
+            last = max(last, hull_joint[hh])
+    return last
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def gradient_bound(fr, i, d_i, vm, prob):
     """An upper bound of ``|G_i| . vm`` for link i at distance ``d_i`` [m], without G_i.
 
-    A link's signed distance is a minimum of capsule distances, each 1-Lipschitz in
-    the capsule's points, so a step h of joint j changes it by at most
-    ``Delta_j = rho_j h`` (:func:`_reach`, the largest over the link's capsules and hulls); on
-    ``[d_i - Delta_j, d_i + Delta_j]`` the potential's slope is at most
-    ``2000 (d_s - max(d_i - Delta_j, -1)) / d_s^2`` (:func:`_potential`), so the
-    central difference of joint j is at most ``rho_j`` times that. NaN: no bound.
+    A link's signed distance is a minimum of capsule and hull distances, each
+    1-Lipschitz in the shape's points while apart, so a step h of joint j changes it
+    by at most ``Delta_j = rho_j h`` (:func:`_reach`, :func:`_hull_reach`: the largest
+    over the link's shapes); on ``[d_i - Delta_j, d_i + Delta_j]`` the potential's
+    slope is at most ``2000 (d_s - max(d_i - Delta_j, -1)) / d_s^2``
+    (:func:`_potential`), so the central difference of joint j is at most ``rho_j``
+    times that. NaN: no bound; also for a link with a hull when the step may touch
+    (``d_i - Delta_j <= 0``): a touching hull's value is a separating-axis bound
+    (:mod:`~multipreview.kernels.hull`), which jumps at contact.
     """
     total = 0.0
     for j in range(vm.size):
@@ -509,10 +538,11 @@ def gradient_bound(fr, i, d_i, vm, prob):
         for cc in range(prob.cap_joint.size):
             if prob.cap_link[cc] == i:
                 rho = max(rho, _reach(fr, cc, j, prob))
-        for hh in range(prob.hull_joint.size):
-            if prob.hull_link[hh] == i:
-                rho = max(rho, _hull_reach(fr, hh, j, prob))
+        hull = _hulls_reach(prob.hull_joint, fr, i, j, prob)
+        rho = max(rho, hull)
         low = max(d_i - rho * prob.h, -1.0)
+        if hull >= 0.0 and low <= 0.0:
+            return np.nan  # a hull's value at contact is not Lipschitz (hull_distance)
         total += vm[j] * rho * 2000.0 * max(prob.d_s - low, 0.0) / (prob.d_s * prob.d_s)
     return total
 
@@ -521,7 +551,7 @@ def gradient_bound(fr, i, d_i, vm, prob):
 def potential_gradient(q, fr0, links, prob):
     """``(L, n)``: ``dphi_i/dq`` of the ``links`` (central differences, step h; 0 elsewhere).
 
-    As ``Controller.potential_gradient`` on those rows: a joint beyond every capsule
+    As ``Controller.potential_gradient`` on those rows: a joint beyond every shape
     of a link leaves its distance unchanged, so its column is 0 without a look.
     ``fr0`` holds the frames at q (:func:`frames_at`): a step of joint j recomputes
     the frames from j to the last capsule's only (:func:`chain_joint_frames`; the
@@ -532,9 +562,7 @@ def potential_gradient(q, fr0, links, prob):
     for cc in range(prob.cap_joint.size):
         if links[prob.cap_link[cc]]:
             last = max(last, prob.cap_joint[cc])
-    for hh in range(prob.hull_joint.size):
-        if links[prob.hull_link[hh]]:
-            last = max(last, prob.hull_joint[hh])
+    last = _hulls_last(prob.hull_joint, links, last, prob)
     last = min(n, last)
     G = np.zeros((L, n))
     if last == 0:

@@ -494,6 +494,22 @@ def hull_distance(prob, Rw, pw, ds, hh, cutoff):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
+def hull_distances(hull_joint, prob, Rw, pw, ds, links, dist_out):
+    """Lower ``dist_out`` to each link hull's :func:`hull_distance` (the links in ``links``).
+
+    ``hull_joint`` is ``prob.hull_joint``, None for a robot without hulls: numba then
+    prunes this body, and no kernel of such a robot compiles the hull code (it made
+    a cold compile of a MultiPreview run 33 % longer). ``links`` None: every link.
+    """
+    if hull_joint is None:
+        return
+    for hh in range(hull_joint.shape[0]):
+        li = prob.hull_link[hh]
+        if links is None or links[li]:
+            dist_out[li] = hull_distance(prob, Rw, pw, ds, hh, dist_out[li])
+
+
+@njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
 def link_distances(prob, Rw, pw, ds, dist_out):
     """Each intermediate link's signed distance to the analytic obstacles into ``dist_out``.
 
@@ -505,9 +521,7 @@ def link_distances(prob, Rw, pw, ds, dist_out):
     for cc in range(prob.cap_joint.shape[0]):
         li = prob.cap_link[cc]
         dist_out[li] = min(dist_out[li], capsule_distance(prob, Rw, pw, ds, cc))
-    for hh in range(prob.hull_joint.shape[0]):
-        li = prob.hull_link[hh]
-        dist_out[li] = hull_distance(prob, Rw, pw, ds, hh, dist_out[li])
+    hull_distances(prob.hull_joint, prob, Rw, pw, ds, None, dist_out)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
@@ -520,7 +534,4 @@ def some_link_distances(prob, Rw, pw, ds, links, dist_out):
         li = prob.cap_link[cc]
         if links[li]:
             dist_out[li] = min(dist_out[li], capsule_distance(prob, Rw, pw, ds, cc))
-    for hh in range(prob.hull_joint.shape[0]):
-        li = prob.hull_link[hh]
-        if links[li]:
-            dist_out[li] = hull_distance(prob, Rw, pw, ds, hh, dist_out[li])
+    hull_distances(prob.hull_joint, prob, Rw, pw, ds, links, dist_out)

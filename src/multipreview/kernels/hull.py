@@ -11,14 +11,17 @@ as in :mod:`~multipreview.kernels.distance`. Distances are in metres.
   (Johnson's sub-algorithm, by enumeration), until the upper bound ``|v|`` and the
   lower bound ``v.w / |v|`` agree to :data:`GAP`: the distance to :data:`GAP` (tests
   hold it to Coal's), minus the radius.
-- **Intersecting** (the simplex encloses the origin, or GJK does not settle in
-  :data:`GJK_ITERATIONS`): the largest separation ``min_hull n.x - max_core n.x``
-  over candidate axes n (the hull's face normals, the obstacle's axes, the radial
-  axis of a cylinder through the hull's centre), minus the radius. The separation of
-  intersecting sets is <= 0 along every axis, and its largest over all axes is minus
-  the penetration depth, so this is a lower bound of the signed distance, negative
-  exactly when the shapes intersect. Only that sign is held to Coal inside, as for
-  the capsule kernels (whose convention there is the deepest point's depth).
+- **Intersecting** (the simplex encloses the origin): the largest separation
+  ``min_hull n.x - max_core n.x`` over candidate axes n (the hull's face normals,
+  the obstacle's axes, the radial axis of a cylinder through the hull's centre),
+  minus the radius. The separation of intersecting sets is <= 0 along every axis,
+  and its largest over all axes is minus the penetration depth, so this is a lower
+  bound of the signed distance, negative exactly when the shapes intersect. Only
+  that sign is held to Coal inside, as for the capsule kernels (whose convention
+  there is the deepest point's depth). The edge-by-edge axes are not tried, so the
+  value is not minus the depth, and it jumps at contact (a review: -35 mm for a 2 nm
+  move of a cube's edge across a box's): the control law's gradient bound is not
+  used for a hull that may touch.
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ class HullArrays(NamedTuple):
 
 
 #: GJK stops when its upper and lower bounds of the distance agree to this [m].
-GAP = 1e-9
+GAP = 1e-10
 
 #: GJK iterations at most (a polytope settles in a few; a cylinder's curved side in tens).
 GJK_ITERATIONS = 64
@@ -257,8 +260,10 @@ def core_gjk(H, v0, c, M, t, kind, p, S, G, v):
     """Distance [m] from a hull (first vertex ``v0``, centre ``c``) to a core; -1: touching.
 
     ``M, t`` place the hull in the obstacle frame (:func:`_hull_support`); ``S`` (4, 3),
-    ``G`` (3, 4) and ``v`` (3,) are scratch. -1 when the simplex encloses the origin,
-    the closest point reaches it, or the bounds do not meet in :data:`GJK_ITERATIONS`.
+    ``G`` (3, 4) and ``v`` (3,) are scratch. -1 when the simplex encloses the origin
+    or the closest point reaches it. When the bounds have not met in
+    :data:`GJK_ITERATIONS`, the upper bound ``|v|`` (never below the distance, so
+    the bounding-ball culling stays exact; not seen in 28,000 poses of a review).
     """
     for e in range(3):  # a point of hull - core: the hull's centre minus the core's
         v[e] = t[e] + M[e, 0] * c[0] + M[e, 1] * c[1] + M[e, 2] * c[2]
@@ -280,7 +285,8 @@ def core_gjk(H, v0, c, M, t, kind, p, S, G, v):
         n = _reduce_simplex(S, n + 1, G, v)
         if n == 4:
             return -1.0
-    return -1.0
+    vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    return math.sqrt(vv) if vv > 1e-30 else -1.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)

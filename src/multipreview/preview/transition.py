@@ -94,17 +94,20 @@ class MoveCheck(NamedTuple):
 
 
 def _shape_radius(shape: LinkShape) -> float:
-    """A link shape's radius for :func:`lipschitz_radii` [m]."""
-    if isinstance(shape.geometry, coal.Convex):
-        points = np.asarray(shape.geometry.points(), dtype=float)
-        return float(
-            np.max(
-                np.linalg.norm(
-                    points @ shape.placement.rotation.T + shape.placement.translation, axis=1
-                )
-            )
-        )
-    return float(getattr(shape.geometry, "radius", 0.0))
+    """A link shape's radius for :func:`lipschitz_radii` [m].
+
+    A capsule's or sphere's own radius (they lie along their link, as on the PA10
+    and planar arms); a convex hull's farthest vertex from its joint's origin; any
+    other shape (a box, a mesh kept as a mesh) its bounding ball's farthest point.
+    """
+    g = shape.geometry
+    if isinstance(g, coal.Capsule | coal.Sphere):
+        return float(g.radius)
+    if isinstance(g, coal.Convex):
+        points = np.asarray(g.points(), dtype=float) @ shape.placement.rotation.T
+        return float(np.max(np.linalg.norm(points + shape.placement.translation, axis=1)))
+    g.computeLocalAABB()
+    return float(np.linalg.norm(shape.placement.act(g.aabb_center)) + g.aabb_radius)
 
 
 def lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
