@@ -25,13 +25,14 @@ the control step after 1 ms of a busy Python loop each time
 caches between two steps).
 
 Sliced: :class:`~multipreview.preview.SlicedPreview` on pa10-paper at a 1 ms
-period, the previewer pausing after ``rows`` chart + S rows a period (64 and 1):
+period, the previewer pausing after ``rows`` chart + S rows a period (64, 16, 1):
 the whole step's median, p95 and worst (control step, the previewer's slice), the
 periods over 1 ms, the periods a preview spans (the previewer's rate is ``1 /
 (span * period)``, in simulated time), the run's step time per preview started
 (against the synchronous step: what slicing adds), the age of ``q_ref`` and the
-largest slice (a slice ends after
-the kernel call that reaches ``rows``, so one call's rows bound it from below).
+largest slice (a slice ends after the kernel call that reaches ``rows``: the GA's
+calls are cut into calls of about ``rows`` rows during a slice, a transition check
+is one call).
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
@@ -56,7 +57,7 @@ from multipreview.simulation import SimulationConfig, simulate
 ROOT = Path(__file__).resolve().parents[1]
 PANDA = ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"
 #: The sliced previewer's control period [s] (1 kHz) and its rows a period.
-SLICED_PERIOD, SLICED_ROWS = 1e-3, (64, 1)
+SLICED_PERIOD, SLICED_ROWS = 1e-3, (64, 16, 1)
 #: The split's control-step times reported for the Python law too (the A/B).
 SPLIT_KEYS = ("control_step_median_s", "control_step_back_to_back_median_s")
 

@@ -48,7 +48,7 @@ def test_controller_benchmark_runs():
     # than the previewer runs (its median)
     assert split["previewer_hz"] <= split["previewer_hz_measured"]
     sliced = {r["rows"]: r for r in result["sliced"]}
-    assert set(sliced) == {64, 1} and all(r["period_s"] == 1e-3 for r in sliced.values())
+    assert set(sliced) == {64, 16, 1} and all(r["period_s"] == 1e-3 for r in sliced.values())
     for r in sliced.values():  # a preview spans periods; its answer is older than one
         assert r["preview_periods_median"] > 1 and r["q_ref_age_max_s"] > r["period_s"]
         assert r["previewer_hz"] == pytest.approx(1 / (r["preview_periods_median"] * 1e-3))

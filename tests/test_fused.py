@@ -229,7 +229,7 @@ def test_a_flagged_hill_test_hands_the_peaks_to_the_python_loop(setup, monkeypat
     fast, slow = _pair(field, seed=2)
     for ga in (fast, slow):
         ga.step(scen.path.target(0.0), generations=4)
-    monkeypatch.setattr(fused.kp, "hill_peaks", lambda *args: (2, 5, False))
+    monkeypatch.setattr(fused.kp, "hill_peaks", lambda *args: (2, 5, False, 0))
     (a, ra), (b, rb) = _peaks_and_rows(fast, 8), _peaks_and_rows(slow, 8)
     assert ra == rb > 0 and len(a) == len(b) > 0
     for x, y in zip(a, b, strict=True):
@@ -367,3 +367,30 @@ def test_a_field_solve_on_two_threads_is_the_python_paths_and_one_threads(setup)
     got = two.solve(Z, target, Q0)
     for want in (two.unfused().solve(Z, target, Q0), field.solve(Z, target, Q0)):
         assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))
+
+
+def test_chunked_kernel_calls_decide_as_one_call(setup):
+    """With the work counter's ``chunk`` (a sliced previewer's), the generations, climbs
+    and peaks run in calls of about that many rows: the same populations, peaks and
+    rows; each count is at most a chunk plus one climb round or one candidate's tests."""
+    scen, _ = setup
+    chart, ev = scen.chart(), make_evaluator(scen.robot, scen.task, scen.scene, "fast")
+    whole, chunked = ChartField(chart, ev), ChartField(chart, ev)
+    chunked.work.chunk, steps = 3, []
+    chunked.work.watcher = lambda rows: steps.append(rows)
+    a, b = (GeneticAlgorithm(f, GAConfig(seed=4, fused=True)) for f in (whole, chunked))
+    target = scen.path.target(0.0)
+    for ga in (a, b):
+        ga.step(target, generations=4)
+    _same_population(a, b)
+    P = a.population
+    for i in np.flatnonzero(np.isfinite(P.S))[:4]:
+        p = Peak(P.Z[i].copy(), P.Q[i].copy(), float(P.S[i]))
+        x, y = a.climb(p, target, h=0.02), b.climb(p, target, h=0.02)
+        assert np.array_equal(x.z, y.z) and np.array_equal(x.q, y.q) and x.S == y.S
+    pa, pb = a.peaks(8), b.peaks(8)
+    assert len(pa) == len(pb) > 1 and all(x.S == y.S for x, y in zip(pa, pb, strict=True))
+    assert a.evaluations == b.evaluations and whole.evaluations == chunked.evaluations
+    sizes = np.diff([0, *steps])
+    k = a.lower.size
+    assert sizes.max() <= 3 - 1 + max(2 * k, 3 * 8) and sizes.size > 3 * a.config.population

@@ -34,14 +34,17 @@ def _sliced(scen, rows=ROWS):
     return ctrl
 
 
-def _counts(ctrl: MultiPreview, state: ControlState) -> tuple[np.ndarray, list[int]]:
-    """One uninterrupted reference's q_ref and the work counter's values, one per change."""
+def _counts(
+    ctrl: MultiPreview, state: ControlState, chunk: int
+) -> tuple[np.ndarray, list[int]]:
+    """One uninterrupted reference's q_ref and the work counter's values, one per change,
+    its GA kernel calls in chunks of ``chunk`` rows (as a sliced previewer's are)."""
     seen: list[int] = []
-    ctrl.field.work.watcher = seen.append
+    ctrl.field.work.watcher, ctrl.field.work.chunk = seen.append, chunk
     try:
         q_ref = ctrl.reference(state).q_ref
     finally:
-        ctrl.field.work.watcher = None
+        ctrl.field.work.watcher, ctrl.field.work.chunk = None, None
     return q_ref, seen
 
 
@@ -68,7 +71,12 @@ def test_unbounded_slices_are_the_split_with_delay_one(planar):
 
 @pytest.mark.parametrize("rows", [1, ROWS])  # 1: some kernel calls solve one row
 def test_each_preview_is_an_uninterrupted_one_paused_by_rows(planar, states, rows):
-    """Answers, publication periods, pauses and ages against one MultiPreview run alone."""
+    """Answers, publication periods, pauses and ages against one MultiPreview run alone.
+
+    At one row a period a preview (about 1,000 rows on planar4) spans about 1,000
+    periods: the recorded states are gone through again, 40 times (any sequence of
+    states will do)."""
+    states = states * (40 if rows == 1 else 1)
     sliced = _sliced(planar, rows)
     published = [sliced.reference(s).q_ref for s in states]
     starts = sliced.cycle_starts
@@ -81,7 +89,7 @@ def test_each_preview_is_an_uninterrupted_one_paused_by_rows(planar, states, row
         for n in range(c, end):  # the previous preview's answer, published at c
             assert np.array_equal(published[n], answer), (k, n)
             assert sliced.ages[n] == n - (starts[k - 1] if k else 0)
-        answer, counts = _counts(alone, states[c])
+        answer, counts = _counts(alone, states[c], rows)
         want = _slices(counts, mark, rows)
         if end < len(states):  # a finished preview: its slices are those of the rule
             assert sliced.slice_rows[c:end] == want, k

@@ -56,11 +56,16 @@ class WorkCounter:
         rows: the rows solved so far.
         watcher: called with the new count after every change (None: nobody
             watches); the sliced previewer pauses in it (:class:`SlicedPreview`).
+        chunk: rows a GA kernel call (climb, peaks, generation) or a field solve may
+            solve before it returns and counts them (None: no limit). The sliced
+            previewer sets it to its rows a period, so that those pause between
+            calls of that size; the decisions are the same (``ga/fused.py``).
     """
 
     def __init__(self) -> None:
         self.rows = 0
         self.watcher: Callable[[int], None] | None = None
+        self.chunk: int | None = None
 
     def set(self, rows: int) -> None:
         """Record the new count, then tell the watcher."""
@@ -248,8 +253,9 @@ class ChartField:
         """The fused row kernel on ``Q (N, nq)``, in place (the warm starts), into ``out``.
 
         On this field's chart threads: one call of ``kernels/field.field_rows``, or of
-        ``field_rows_parallel`` in chunks when there are several (rows are
-        independent: the same results).
+        ``field_rows_parallel`` in chunks when there are several, or on one thread in
+        calls of the work counter's ``chunk`` rows when it is set (rows are
+        independent: the same results). The rows are counted here, after each call.
 
         Args:
             Q: ``(N, nq)`` warm starts [rad], overwritten by the solutions.
@@ -259,10 +265,14 @@ class ChartField:
                 evaluated, else NaN.
             out: ``(S, status, residual, iterations, flags)``, each ``(N,)``.
         """
-        N, threads = Q.shape[0], self.fast.threads
+        N, threads, chunk = Q.shape[0], self.fast.threads, self.work.chunk
         cp, P, R, cap, ap, safety = args
         if threads == 1 or N == 1:
-            kf.field_rows(Q, Z, cp, P, R, cap, ap, safety, known, out)
+            step = max(N if chunk is None else chunk, 1)
+            for a in range(0, N, step):
+                b = min(a + step, N)
+                kf.field_range(a, b, Q, Z, cp, P, R, cap, ap, safety, known, out)
+                self.evaluations += b - a
             return
         previous = numba.get_num_threads()
         numba.set_num_threads(min(threads, max_threads()))
@@ -275,6 +285,7 @@ class ChartField:
             )  # fmt: skip
         finally:
             numba.set_num_threads(previous)
+        self.evaluations += N
 
     def _solve_fused(
         self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
@@ -292,7 +303,6 @@ class ChartField:
             Q, np.ascontiguousarray(Z, dtype=float), self.kernel_rows(target, N),
             np.full(N, np.nan), (S, status, residual, iterations, flags),
         )  # fmt: skip
-        self.evaluations += N
         if flags.any():
             S[flags] = self.evaluator(Q[flags])
         return FieldResult(Q, S, status, residual, iterations)

@@ -90,7 +90,8 @@ def offspring(
     """Children and immigrants with their chart solves and S, in one kernel call.
 
     With several chart threads (``ChartField(threads=...)``) the rows are solved in
-    a second, parallel call (rows are independent: the same results).
+    a second, parallel call, and with a work counter's ``chunk`` (a sliced
+    previewer's) in calls of that many rows (rows are independent: the same results).
 
     Rows the evaluator kernel flags are recomputed by the evaluator (which hands
     them to the reference backend). Returns ``(Z, Q, S, status)``.
@@ -107,12 +108,14 @@ def offspring(
     known_P = np.where(Pop.status == IKStatus.CONVERGED, Pop.S, np.nan)
     known = np.empty(N)
     out = (S, status, residual, its, flags)
-    threads = ga.field.fast.threads
-    if threads > 1 and N > 1:
+    threads, budget = ga.field.fast.threads, chunk(ga)
+    split = (threads > 1 and N > 1) or N > budget
+    if split:  # threads, or a sliced previewer's chunks: the field counts its rows
         kg.new_rows(
             Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), ga.chart.home, Z, Q, known
         )
         ga.field.solve_rows(Q, Z, fld, known, out)
+        ga.evaluations += N
     else:
         kg.offspring_rows(
             Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), ga.chart.home, fld,
@@ -120,8 +123,8 @@ def offspring(
         )  # fmt: skip
     if flags.any():
         S[flags] = ga.child_field.evaluator(Q[flags])
-    ga.field.evaluations += N
-    ga.evaluations += N
+    if not split:
+        count(ga, N)
     return Z, Q, S, status
 
 
@@ -131,26 +134,40 @@ def row_problem(ga: GeneticAlgorithm, target: HandTarget) -> kf.RowProblem:
     return kf.RowProblem(cp, P[0], R[0], cap, ap, safety)
 
 
-def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak | None:
-    """The pattern search of ``GeneticAlgorithm._climb`` in one kernel call.
+def chunk(ga: GeneticAlgorithm) -> int:
+    """Rows a kernel call may solve before it returns: the work counter's ``chunk``.
 
-    Returns None, having counted nothing, when a trial needs the reference backend:
-    the caller then runs the Python climb.
+    A sliced previewer sets it to its rows a period, so that a climb, the peaks and
+    a generation pause between calls; otherwise one call does all (a huge number).
+    """
+    c = ga.field.work.chunk
+    return 2**62 if c is None else c
+
+
+def count(ga: GeneticAlgorithm, rows: int) -> None:
+    """Count ``rows`` solved rows on the GA and on its field's work counter."""
+    ga.field.evaluations += rows
+    ga.evaluations += rows
+
+
+def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak | None:
+    """The pattern search of ``GeneticAlgorithm._climb``: one kernel call, or one per chunk.
+
+    Returns None when a trial needs the reference backend: the caller then runs the
+    Python climb (the rows of calls before it stay counted: they were solved).
     """
     from multipreview.ga.base import Peak
 
     k = p.z.size
     dirs = np.vstack([np.eye(k), -np.eye(k)])
     z, q = np.array(p.z, dtype=float), np.array(p.q, dtype=float)
-    D = dirs.shape[0]
-    S, rows, done = kf.climb(
-        z, q, float(p.S), float(h), dirs, ga.lower, ga.upper, row_problem(ga, target),
-        np.empty((D, k)), np.empty((D, q.size)), np.empty(D),
-    )  # fmt: skip
-    if not done:
-        return None
-    ga.field.evaluations += rows
-    ga.evaluations += rows
+    D, rp, S, h, budget = dirs.shape[0], row_problem(ga, target), float(p.S), float(h), chunk(ga)
+    scratch = np.empty((D, k)), np.empty((D, q.size)), np.empty(D)
+    while h >= 1e-3:  # in calls of ``budget`` rows (a sliced previewer's), else one
+        S, h, rows, done = kf.climb(z, q, S, h, dirs, ga.lower, ga.upper, rp, *scratch, budget)
+        if not done:
+            return None
+        count(ga, rows)
     return Peak(z, q, float(S))
 
 
@@ -161,7 +178,7 @@ def peaks(
     max_peaks: int,
     merge: bool,
 ) -> list[int] | None:
-    """The acceptance loop of ``GeneticAlgorithm.peaks`` in one kernel call.
+    """The acceptance loop of ``GeneticAlgorithm.peaks``: one kernel call, or one per chunk.
 
     Args:
         ga: the GA (its field and niche radius).
@@ -171,19 +188,21 @@ def peaks(
         merge: run the hill-valley tests.
 
     Returns:
-        The accepted candidates' indices, best first; None, having counted nothing,
-        when a test point needs the reference backend (the caller then runs the
-        Python loop).
+        The accepted candidates' indices, best first; None when a test point needs
+        the reference backend (the caller then runs the Python loop; the rows of
+        calls before it stay counted).
     """
-    if cands.S.size == 0:
+    W = cands.S.size
+    if W == 0:
         return []
-    accepted = np.empty(max_peaks, dtype=np.intp)
-    count, rows, done = kp.hill_peaks(
-        cands.Z, cands.Q, cands.S, float(ga.config.niche_radius), merge,
-        row_problem(ga, target), accepted,
-    )  # fmt: skip
-    if not done:
-        return None
-    ga.field.evaluations += rows
-    ga.evaluations += rows
-    return accepted[:count].tolist()
+    accepted, rp, budget = np.empty(max_peaks, dtype=np.intp), row_problem(ga, target), chunk(ga)
+    accepted_count = start = 0
+    while start < W:
+        accepted_count, rows, done, start = kp.hill_peaks(
+            cands.Z, cands.Q, cands.S, float(ga.config.niche_radius), merge, rp, accepted,
+            start, accepted_count, budget,
+        )  # fmt: skip
+        if not done:
+            return None
+        count(ga, rows)
+    return accepted[:accepted_count].tolist()

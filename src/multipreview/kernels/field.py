@@ -178,14 +178,16 @@ def _best(St):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def climb(z, q, S, h, dirs, lower, upper, rp, Zt, Qt, St):
+def climb(z, q, S, h, dirs, lower, upper, rp, Zt, Qt, St, budget):
     """Pattern search in place on the peak ``z (k,), q (n,)`` with value S (``GA._climb``).
 
     Steps of h [rad] along the rows of ``dirs (D, k)``, each trial clipped to the gene
     bounds and warm-started from q; the best trial is taken when it beats S, else h
-    is halved, until h < 1e-3. ``rp`` a :class:`RowProblem`; ``Zt, Qt, St`` are
-    ``(D, .)`` scratch. Returns ``(S, rows, done)``; done is False when a trial
-    needed the reference backend (the caller then redoes the climb).
+    is halved, until h < 1e-3, or until a round ends with ``budget`` rows solved
+    (a call from ``(z, q, S, h)`` again resumes it: the same steps). ``rp`` a
+    :class:`RowProblem`; ``Zt, Qt, St`` are ``(D, .)`` scratch. Returns
+    ``(S, h, rows, done)``; done is False when a trial needed the reference backend
+    (the caller then redoes the climb).
     """
     sc = row_scratch(q.shape[0], rp.chart.rows.shape[0], rp.amsip.rows.shape[0])
     rows = 0
@@ -196,7 +198,7 @@ def climb(z, q, S, h, dirs, lower, upper, rp, Zt, Qt, St):
             Qt[d, :] = q
             s, fl = solve_one(Qt[d], Zt[d], rp, sc)
             if fl:
-                return S, rows, False
+                return S, h, rows, False
             St[d] = s
         rows += dirs.shape[0]
         i = _best(St)
@@ -206,4 +208,6 @@ def climb(z, q, S, h, dirs, lower, upper, rp, Zt, Qt, St):
             S = St[i]
         else:
             h /= 2
-    return S, rows, True
+        if rows >= budget:
+            break
+    return S, h, rows, True

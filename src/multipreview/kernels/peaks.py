@@ -62,23 +62,26 @@ def _near_copy(Z, accepted, count, j, reach):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def hill_peaks(Z, Q, S, radius, merge, rp, accepted):
+def hill_peaks(Z, Q, S, radius, merge, rp, accepted, start, count, budget):
     """Accept candidates best first into ``accepted (max_peaks,)`` (indices into the rows).
 
     ``Z (W, k)`` genes [rad], ``Q (W, n)`` configurations, ``S (W,)`` their S, sorted
     best first; ``radius`` the niche radius [rad] (tests reach 3 radii); ``merge``
     runs the hill-valley tests (else only near copies are dropped); ``rp`` a
-    :class:`~multipreview.kernels.field.RowProblem`. Returns ``(count, rows, done)``:
-    done is False when a test point needed the reference backend (the caller then
-    runs the Python loop).
+    :class:`~multipreview.kernels.field.RowProblem`. The loop starts at candidate
+    ``start`` with ``count`` accepted, and returns after the candidate whose tests
+    bring its rows to ``budget`` (a call from there resumes it: the same decisions).
+    Returns ``(count, rows, done, next)``: done is False when a test point needed
+    the reference backend (the caller then runs the Python loop); the loop is over
+    when ``next`` is the number of candidates.
     """
     sc = row_scratch(Q.shape[1], rp.chart.rows.shape[0], rp.amsip.rows.shape[0])
     zt, qt = Z[0].copy(), Q[0].copy()
     reach = 3.0 * radius
-    count = rows = 0
-    for j in range(Z.shape[0]):
+    rows = 0
+    for j in range(start, Z.shape[0]):
         if count >= accepted.shape[0]:
-            break
+            return count, rows, True, Z.shape[0]
         drop = _near_copy(Z, accepted, count, j, reach)
         a = 0
         while merge and not drop and a < count:
@@ -90,8 +93,10 @@ def hill_peaks(Z, Q, S, radius, merge, rp, accepted):
             drop, r, flag = same_hill(Z[i], Z[j], Q[j], S[j], rp, sc, zt, qt)
             rows += r
             if flag:
-                return count, rows, False
+                return count, rows, False, j
         if not drop:
             accepted[count] = j
             count += 1
-    return count, rows, True
+        if rows >= budget:
+            return count, rows, True, j + 1
+    return count, rows, True, Z.shape[0]

@@ -7,7 +7,8 @@ beside the control step, on the same core and thread: each period the previewer
 resumes where it paused, and pauses again at the first point where the chart + S
 rows it solved this period reach ``rows`` (the field's work counter,
 :class:`~multipreview.field.WorkCounter`, is the only place it is watched, so a
-pause falls between two kernel calls, never inside one). When a preview finishes,
+pause falls between two kernel calls, never inside one; the counter's ``chunk``
+splits the GA's long calls into calls of about ``rows`` rows). When a preview finishes,
 its answer is published at the next period and the next preview starts there, on
 that period's state. The control step (Eqs. 27-28 and the safety term, the split's
 compiled law) runs every period on the last published ``q_ref``, as in
@@ -30,9 +31,12 @@ at 64 rows a period), so ``q_ref`` is older than with the synchronous controller
 :attr:`SlicedPreview.cycle_starts` when each preview started (the previewer's rate,
 in simulated time). A period's time is the control step, the previewer's Python up
 to its pause and its last kernel call, which can overshoot ``rows`` by one call's
-rows (a GA's peaks with their hill-valley tests, a transition check, a generation;
-``benchmarks/bench_controller.py`` measures the periods' median, p95 and worst at
-1 ms, and the largest slice). A previewer that raises loses its preview (the
+rows. During a slice the work counter's ``chunk`` is ``rows``, so the GA's
+generations, climbs and peaks (and every field solve) run in calls of at most
+``rows`` rows plus one climb round or one candidate's hill-valley tests, with the
+same decisions (``ga/fused.py``; ``tests/test_fused.py``); a transition check is
+still one call (``benchmarks/bench_controller.py`` measures the periods' median,
+p95 and worst at 1 ms, and the largest slice). A previewer that raises loses its preview (the
 exception reaches the caller; the next period starts a new one).
 
 One thread: a preview is resumed only in the thread it started in, and the field's
@@ -172,8 +176,9 @@ class SlicedPreview(SplitPreview):
         assert worker is not None
         self._check_thread()
         work = self.field.work
-        mark, saved = work.rows, work.watcher
+        mark, saved, saved_chunk = work.rows, work.watcher, work.chunk
         work.watcher = _Pause(self.sliced.rows, mark, worker, saved)
+        work.chunk = self.sliced.rows
         worker.parent = greenlet.getcurrent()  # the pause returns to this caller
         try:
             answer = worker.switch(start) if start is not None else worker.switch()
@@ -181,7 +186,7 @@ class SlicedPreview(SplitPreview):
             self._worker = None  # the preview is lost: the next period starts one
             raise
         finally:
-            work.watcher = saved
+            work.watcher, work.chunk = saved, saved_chunk
             self.slice_rows.append(work.rows - mark)
         if not worker.dead:
             return None
