@@ -36,7 +36,7 @@ ROWS = "MultiPreview@preview.rows=450"
 SPLIT = "SplitPreview@split.delay=2"
 #: multi preview sliced into 1 ms periods (64 rows a period, the default), on one core
 SLICED = "SlicedPreview@simulation.period=0.001"
-SLICED_ONE = "SlicedPreview@sliced.rows=1@simulation.period=0.001"
+SLICED_FEW = "SlicedPreview@sliced.rows=16@simulation.period=0.001"
 REPLAN = "GlobalReference@global.replan=true"
 #: the global reference's variants (its defaults since 2026-12-15: local = 1, 20 starts)
 GLOBAL_NO_LOCAL = "GlobalReference@global.local=0"
@@ -53,11 +53,11 @@ LABEL = {
     ROWS: "MultiPreview, 450 rows a period",
     SPLIT: "SplitPreview, q_ref 2 periods late",
     SLICED: "SlicedPreview at 1 ms, 64 rows a period",
-    SLICED_ONE: "SlicedPreview at 1 ms, 1 row a period",
+    SLICED_FEW: "SlicedPreview at 1 ms, 16 rows a period",
     REPLAN: "GlobalReference, replanned at each stage",
 }
 OURS = ["NoPreview", "SinglePreview", "MultiPreview", "SinglePreview@preview.local=0",
-        "MultiPreview@preview.local=0", BUDGETS, ROWS, SPLIT, SLICED, SLICED_ONE, "GlobalReference",
+        "MultiPreview@preview.local=0", BUDGETS, ROWS, SPLIT, SLICED, SLICED_FEW, "GlobalReference",
         REPLAN,
         GLOBAL_NO_LOCAL, GLOBAL_ONE_START, GLOBAL_PLAN]  # fmt: skip
 PEERS = ["NoPreview", "MultiPreview", "GlobalReference", "PinkBarrier", "MinkAvoid"]
@@ -72,7 +72,7 @@ PAIRS = [("MultiPreview", "SinglePreview"), ("MultiPreview", "NoPreview"),
          ("MultiPreview", "MultiPreview@preview.local=0"),
          ("SinglePreview", "SinglePreview@preview.local=0"), (BUDGETS, "MultiPreview"),
          (ROWS, "MultiPreview"), (SPLIT, "MultiPreview"), (SLICED, "MultiPreview"),
-         (SLICED_ONE, "MultiPreview"),
+         (SLICED_FEW, "MultiPreview"),
          (REPLAN, "GlobalReference"),
          (REPLAN, "MultiPreview"),
          ("GlobalReference", GLOBAL_NO_LOCAL), ("GlobalReference", GLOBAL_ONE_START),

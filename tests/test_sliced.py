@@ -35,7 +35,7 @@ def _sliced(scen, rows=ROWS):
 
 
 def _counts(
-    ctrl: MultiPreview, state: ControlState, chunk: int
+    ctrl: MultiPreview, state: ControlState, chunk: int | None
 ) -> tuple[np.ndarray, list[int]]:
     """One uninterrupted reference's q_ref and the work counter's values, one per change,
     its GA kernel calls in chunks of ``chunk`` rows (as a sliced previewer's are)."""
@@ -295,3 +295,21 @@ def test_the_law_named_is_the_law_given(planar):
     # from [controller.sliced]: the law it names is built (the split's from_settings)
     assert _sliced(planar).law is not None and _sliced(planar).config.delay == 1
     assert planar.controller("SlicedPreview@sliced.law=python").law is None
+
+
+@pytest.mark.parametrize("rows", [1, ROWS])
+def test_a_chunked_preview_answers_and_counts_as_an_unchunked_one(planar, states, rows):
+    """The work counter's chunk cuts the GA's kernel calls into calls of about ``rows``
+    rows: the same answer, the same rows, more counter changes."""
+    answers, finals, changes = [], [], []
+    for chunk in (None, rows):
+        alone = planar.controller("MultiPreview")
+        assert isinstance(alone, MultiPreview)
+        alone.prepare(states[0])
+        start = alone.field.evaluations
+        q_ref, counts = _counts(alone, states[0], chunk)
+        answers.append(q_ref)
+        finals.append(counts[-1] - start)
+        changes.append(len(counts))
+    assert np.array_equal(answers[0], answers[1]) and finals[0] == finals[1]
+    assert changes[1] > changes[0]

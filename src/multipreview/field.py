@@ -56,10 +56,12 @@ class WorkCounter:
         rows: the rows solved so far.
         watcher: called with the new count after every change (None: nobody
             watches); the sliced previewer pauses in it (:class:`SlicedPreview`).
-        chunk: rows a GA kernel call (climb, peaks, generation) or a field solve may
-            solve before it returns and counts them (None: no limit). The sliced
-            previewer sets it to its rows a period, so that those pause between
-            calls of that size; the decisions are the same (``ga/fused.py``).
+        chunk: rows after which a fused GA kernel call (climb, peaks, generation)
+            or a fused solve on one chart thread returns and counts them (a climb
+            after its round, the peaks after the candidate's tests; None: one
+            call). The sliced previewer sets it to its rows a period, so that those
+            pause between such calls; the decisions are the same (``ga/fused.py``;
+            not chunked: parallel solves, ``configurations``, the Coal path).
     """
 
     def __init__(self) -> None:

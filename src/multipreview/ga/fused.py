@@ -9,7 +9,12 @@ those of the Python path (``tests/test_fused.py``). The peaks are the Python loo
 too, with fewer rows solved (each hill test is evaluated when it is read, and stops
 at its first point below), so the work counters differ from the Python path's. When
 a kernel meets a row that needs the reference backend it returns None and the caller
-redoes the work in Python; the rows the kernel solved before are then not counted.
+redoes the work in Python; the rows that call solved before are then not counted.
+With the work counter's ``chunk`` set (a sliced previewer's slice), the climbs, the
+peaks and the generations on one chart thread run in calls of at least ``chunk``
+rows (a climb stops after the round, the peaks after the candidate's tests, that
+reach it), resumed where they stopped: the same decisions and rows, except that the
+rows of the calls before a fallback to Python stay counted (a flagged row is rare).
 """
 
 from __future__ import annotations
@@ -90,8 +95,9 @@ def offspring(
     """Children and immigrants with their chart solves and S, in one kernel call.
 
     With several chart threads (``ChartField(threads=...)``) the rows are solved in
-    a second, parallel call, and with a work counter's ``chunk`` (a sliced
-    previewer's) in calls of that many rows (rows are independent: the same results).
+    a second, parallel call (not chunked), and with a work counter's ``chunk`` (a
+    sliced previewer's) in calls of that many rows on one thread (rows are
+    independent: the same results).
 
     Rows the evaluator kernel flags are recomputed by the evaluator (which hands
     them to the reference backend). Returns ``(Z, Q, S, status)``.

@@ -21,7 +21,8 @@ run repeats bit for bit because the pauses depend on row counts only, never on t
 clock. One exception: with a work budget on (``[controller.preview] rows`` or
 ``rotate``, off by default), the budget measures rows as counter differences, and
 the rows a published fallback's local reference solves between two slices enter
-them. With ``rows`` larger than any preview's work every preview ends in the
+them, as do the rows of chunked calls before a rare fallback to Python
+(``ga/fused.py``). With ``rows`` larger than any preview's work every preview ends in the
 period it starts, and the controller is :class:`SplitPreview` with ``delay = 1``
 (its ``config`` is that; ``previewer_periods`` stays empty).
 
@@ -32,11 +33,12 @@ at 64 rows a period), so ``q_ref`` is older than with the synchronous controller
 in simulated time). A period's time is the control step, the previewer's Python up
 to its pause and its last kernel call, which can overshoot ``rows`` by one call's
 rows. During a slice the work counter's ``chunk`` is ``rows``, so the GA's
-generations, climbs and peaks (and every field solve) run in calls of at most
-``rows`` rows plus one climb round or one candidate's hill-valley tests, with the
-same decisions (``ga/fused.py``; ``tests/test_fused.py``); a transition check is
-still one call (``benchmarks/bench_controller.py`` measures the periods' median,
-p95 and worst at 1 ms, and the largest slice). A previewer that raises loses its preview (the
+generations, climbs and peaks and the fused field solves on one chart thread run in
+calls of at most ``rows`` rows plus one climb round or one candidate's hill-valley
+tests, with the same decisions (``ga/fused.py``; ``tests/test_fused.py``); a
+transition check, and anything solved on several chart threads, is still one call
+(``benchmarks/bench_controller.py`` measures the periods' median, p95 and worst at
+1 ms, and the largest slice). A previewer that raises loses its preview (the
 exception reaches the caller; the next period starts a new one).
 
 One thread: a preview is resumed only in the thread it started in, and the field's
