@@ -208,3 +208,21 @@ def test_global_gap_lists_a_pair_of_controllers_from_the_sweep():
         capture_output=True, text=True, check=True, timeout=600, cwd=BENCH.parent,
     )  # fmt: skip
     assert json.loads(same.stdout.strip().splitlines()[-1])["median"] == 0.0
+
+
+def test_call_profile_runs_and_the_chunk_bounds_the_gas_calls():
+    """``profile_calls.py``: with the counter's chunk the GA's calls shrink to about it
+    (a climb round or a candidate's tests over it), the transition checks do not."""
+    whole, cut = _run("profile_calls.py"), _run("profile_calls.py", "--chunk", "4")
+    assert whole["bench"] == cut["bench"] == "calls" and cut["chunk"] == 4
+
+    def by_caller(result: dict) -> dict[str, int]:  # the outermost frame of the four
+        out: dict[str, int] = {}
+        for k, v in result["max_rows"].items():
+            out[k.split(" < ")[-1]] = max(out.get(k.split(" < ")[-1], 0), v)
+        return out
+
+    w, c = by_caller(whole), by_caller(cut)
+    ga = ("climb", "peaks", "offspring")
+    assert all(c[k] <= 4 - 1 + 3 * 8 for k in ga) and max(w[k] for k in ga) > 4 - 1 + 3 * 8
+    assert c["check"] == w["check"]

@@ -18,6 +18,7 @@ from numba import njit
 
 from multipreview import load_robot
 from multipreview.evaluator import link_shapes, make_evaluator
+from multipreview.evaluator.base import shape_vertices
 from multipreview.evaluator.fast import analytic_distances
 from multipreview.kernels import control as C
 from multipreview.kernels import distance as D
@@ -66,8 +67,8 @@ def test_hull_distances_are_coals(hull_panda, kind):
     b = make_evaluator(hull_panda, TASK, scene, "reference").evaluate(Q).distances
     clear = b > 1e-9
     assert clear.sum() > 100 and (b < 0).sum() > 10, kind  # both cases are exercised
-    # Coal's own cylinder distance is off by up to 1.25e-6 m (a review, against brute
-    # force, which the kernel met to 2e-8 m); its others to 1e-10
+    # Coal's cylinder distances are looser than its others (a review's scratch check
+    # against brute force put them near 1e-6 m off; no test here measures it)
     atol = 2e-6 if kind == "cylinder" else 1e-8
     np.testing.assert_allclose(a[clear], b[clear], rtol=0, atol=atol)
     assert np.array_equal(np.sign(a), np.sign(b)), kind
@@ -167,30 +168,30 @@ def test_the_bounding_ball_bound_is_below_coals_distance(hull_panda):
                 assert D._hull_bound(prob, _centre(prob, fr, hh), hh, o) <= d + 1e-9
 
 
-def test_a_hull_link_moves_no_faster_than_the_transition_checks_radii(hull_panda):
-    """``lipschitz_radii`` bound how far a hull's vertices move: a step of joint j moves
-    none by more than ``r_j |dq_j|`` (the certification of a move rests on it). A hull
-    reaches beyond its chain segment: with the capsules' radius (0 for a hull) the
-    Panda's fifth and sixth joints move vertices 1.6 times as far as their radii."""
-    r = lipschitz_radii(hull_panda)
-    shapes, model = link_shapes(hull_panda), hull_panda.model
+@pytest.mark.parametrize("meshes", ["hulls", "meshes"])
+def test_a_hull_link_moves_no_faster_than_the_transition_checks_radii(meshes):
+    """``lipschitz_radii`` bound how far a hull's (or a mesh's) vertices move: a step of
+    joint j moves none by more than ``r_j |dq_j|`` (the certification of a move rests
+    on it). A hull reaches beyond its chain segment: with the capsules' radius (0 for a
+    hull or a mesh) the Panda's fifth and sixth joints move vertices farther than that."""
+    robot = load_robot(str(erd_robot_names()["panda"]), meshes=meshes)
+    r, shapes, model = lipschitz_radii(robot), link_shapes(robot), robot.model
     da, db = model.createData(), model.createData()
-    worst = np.zeros(hull_panda.nq)
-    for q in hull_panda.random_configurations(30, np.random.default_rng(4)):
+    worst = np.zeros(robot.nq)
+    for q in robot.random_configurations(30, np.random.default_rng(4)):
         pin.forwardKinematics(model, da, q)
-        for j in range(hull_panda.nq):
+        for j in range(robot.nq):
             dq = np.zeros(q.size)
             dq[j] = 0.01
             pin.forwardKinematics(model, db, q + dq)
             for s in shapes:
-                V = np.asarray(s.geometry.points()) @ s.placement.rotation.T
-                V = V + s.placement.translation
+                V = shape_vertices(s)
                 xa = V @ da.oMi[s.joint].rotation.T + da.oMi[s.joint].translation
                 xb = V @ db.oMi[s.joint].rotation.T + db.oMi[s.joint].translation
                 moved = np.max(np.linalg.norm(xb - xa, axis=1))
                 assert moved <= r[j] * 0.01 + 1e-12, (j, s.name)
                 worst[j] = max(worst[j], moved / (r[j] * 0.01))
-    assert np.all(worst[:-1] > 0.3)  # not vacuous (the last joint moves no link hull)
+    assert np.all(worst[:-1] > 0.3)  # not vacuous (the last joint moves no link shape)
 
 
 def test_a_hulls_reach_is_its_fastest_vertex(hull_panda):
@@ -201,7 +202,7 @@ def test_a_hulls_reach_is_its_fastest_vertex(hull_panda):
 
     def vertices(q, s):
         pin.forwardKinematics(model, data, q)
-        V = np.asarray(s.geometry.points()) @ s.placement.rotation.T + s.placement.translation
+        V = shape_vertices(s)
         return V @ data.oMi[s.joint].rotation.T + data.oMi[s.joint].translation
 
     ctrl = _hull_scenario().controller("NoPreview")

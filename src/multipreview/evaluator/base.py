@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from multipreview.errors import MultipreviewError, choices
+from multipreview.errors import MultipreviewError, ShapeError, choices
 from multipreview.kinematics import Configuration, TaskSpace
 from multipreview.manipulability import KIND_NAMES, ellipsoid_kind, generic_ranks, link_volumes
 from multipreview.potential import (
@@ -50,6 +50,22 @@ class LinkShape(NamedTuple):
     geometry: coal.CollisionGeometry
     placement: pin.SE3
     name: str
+
+
+def shape_vertices(shape: LinkShape) -> NDArray[np.float64]:
+    """``(V, 3)`` the vertices of a convex hull or mesh link shape, in its joint frame [m].
+
+    Raises:
+        ShapeError: the shape has no vertices (a primitive).
+    """
+    g = shape.geometry
+    if isinstance(g, coal.Convex):
+        points = np.asarray(g.points(), dtype=float)
+    elif isinstance(g, coal.BVHModelBase):
+        points = np.asarray(g.vertices(), dtype=float)
+    else:
+        raise ShapeError(f"link shape {shape.name!r} ({type(g).__name__}) has no vertices")
+    return np.asarray(points @ shape.placement.rotation.T + shape.placement.translation)
 
 
 def link_shapes(robot: Robot) -> list[LinkShape]:

@@ -20,7 +20,13 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from multipreview.errors import MultipreviewError
-from multipreview.evaluator.base import Evaluator, LinkGeometry, LinkShape, register_backend
+from multipreview.evaluator.base import (
+    Evaluator,
+    LinkGeometry,
+    LinkShape,
+    register_backend,
+    shape_vertices,
+)
 from multipreview.evaluator.reference import SceneDistances
 from multipreview.kernels import OBS_BOX, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER, OBS_SPHERE
 from multipreview.kernels import amsip as K
@@ -196,9 +202,8 @@ def _link_hulls(
         if not isinstance(g, coal.Convex) or g.getSweptSphereRadius() != 0.0:
             analytic.append(False)
             continue
-        R, p = s.placement.rotation, s.placement.translation
-        V = np.asarray(g.points(), dtype=float) @ R.T + p
-        N = np.asarray(g.normals(), dtype=float).reshape(-1, 3) @ R.T
+        V = shape_vertices(s)
+        N = np.asarray(g.normals(), dtype=float).reshape(-1, 3) @ s.placement.rotation.T
         nbrs += [[vstart[-1] + int(i) for i in g.neighbors(k)] for k in range(V.shape[0])]
         verts.append(V)
         normals.append(N)

@@ -437,15 +437,18 @@ def potentials(fr, prob):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
-def _point_reach(fr, f, j, e0, e1, e2):
-    """``|a_j x r| / |a_j|``: how far the point ``e`` of frame f is from joint j's axis [m]."""
+def _point_reach(fr, f, j, na, e0, e1, e2):
+    """``|a_j x r| / na``: how far the point ``e`` of frame f is from joint j's axis [m].
+
+    ``na`` is ``|a_j|`` (:func:`_axis_length`), taken once for all the points.
+    """
     a0, a1, a2 = fr.aw[j, 0], fr.aw[j, 1], fr.aw[j, 2]
     R, p, o = fr.Rw[f], fr.pw[f], fr.pw[j]
     r0 = p[0] - o[0] + R[0, 0] * e0 + R[0, 1] * e1 + R[0, 2] * e2
     r1 = p[1] - o[1] + R[1, 0] * e0 + R[1, 1] * e1 + R[1, 2] * e2
     r2 = p[2] - o[2] + R[2, 0] * e0 + R[2, 1] * e1 + R[2, 2] * e2
     c0, c1, c2 = r1 * a2 - r2 * a1, r2 * a0 - r0 * a2, r0 * a1 - r1 * a0
-    return math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    return math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / na
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", **NO_NRT)
@@ -466,11 +469,12 @@ def _reach(fr, cc, j, prob):
     f = prob.cap_joint[cc] - 1
     if j > f:
         return 0.0
+    na = _axis_length(fr, j)
     if prob.prismatic[j]:
-        return _axis_length(fr, j)
+        return na
     best = 0.0
     for end in (prob.cap_a, prob.cap_b):
-        best = max(best, _point_reach(fr, f, j, end[cc, 0], end[cc, 1], end[cc, 2]))
+        best = max(best, _point_reach(fr, f, j, na, end[cc, 0], end[cc, 1], end[cc, 2]))
     return best
 
 
@@ -484,11 +488,12 @@ def _hull_reach(fr, hh, j, prob):
     f = prob.hull_joint[hh] - 1
     if j > f:
         return 0.0
+    na = _axis_length(fr, j)
     if prob.prismatic[j]:
-        return _axis_length(fr, j)
+        return na
     best, V = 0.0, prob.hull_v
     for k in range(prob.hull_vstart[hh], prob.hull_vstart[hh + 1]):
-        best = max(best, _point_reach(fr, f, j, V[k, 0], V[k, 1], V[k, 2]))
+        best = max(best, _point_reach(fr, f, j, na, V[k, 0], V[k, 1], V[k, 2]))
     return best
 
 

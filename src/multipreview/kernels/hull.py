@@ -19,9 +19,9 @@ as in :mod:`~multipreview.kernels.distance`. Distances are in metres.
   bound of the signed distance, negative exactly when the shapes intersect. Only
   that sign is held to Coal inside, as for the capsule kernels (whose convention
   there is the deepest point's depth). The edge-by-edge axes are not tried, so the
-  value is not minus the depth, and it jumps at contact (a review: -35 mm for a 2 nm
-  move of a cube's edge across a box's): the control law's gradient bound is not
-  used for a hull that may touch.
+  value is not minus the depth, and it jumps at contact (a cube's edge moved across
+  a box's edge, for one: the edge-by-edge axis is the one that separates them): the
+  control law's gradient bound is not used for a hull that may touch.
 """
 
 from __future__ import annotations
@@ -263,7 +263,7 @@ def core_gjk(H, v0, c, M, t, kind, p, S, G, v):
     ``G`` (3, 4) and ``v`` (3,) are scratch. -1 when the simplex encloses the origin
     or the closest point reaches it. When the bounds have not met in
     :data:`GJK_ITERATIONS`, the upper bound ``|v|`` (never below the distance, so
-    the bounding-ball culling stays exact; not seen in 28,000 poses of a review).
+    the bounding-ball culling stays exact; no test reaches the cap).
     """
     for e in range(3):  # a point of hull - core: the hull's centre minus the core's
         v[e] = t[e] + M[e, 0] * c[0] + M[e, 1] * c[1] + M[e, 2] * c[2]

@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 from multipreview.chart import TargetBatch
 from multipreview.config import check_fields, require
 from multipreview.evaluator import link_shapes
-from multipreview.evaluator.base import LinkShape
+from multipreview.evaluator.base import LinkShape, shape_vertices
 from multipreview.evaluator.fast import analytic_distances
 from multipreview.field import ChartField
 from multipreview.path import HandPath
@@ -97,15 +97,14 @@ def _shape_radius(shape: LinkShape) -> float:
     """A link shape's radius for :func:`lipschitz_radii` [m].
 
     A capsule's or sphere's own radius (they lie along their link, as on the PA10
-    and planar arms); a convex hull's farthest vertex from its joint's origin; any
-    other shape (a box, a mesh kept as a mesh) its bounding ball's farthest point.
+    and planar arms); a convex hull's or a mesh's farthest vertex from its joint's
+    origin; any other shape (a box) its bounding ball's farthest point.
     """
     g = shape.geometry
     if isinstance(g, coal.Capsule | coal.Sphere):
         return float(g.radius)
-    if isinstance(g, coal.Convex):
-        points = np.asarray(g.points(), dtype=float) @ shape.placement.rotation.T
-        return float(np.max(np.linalg.norm(points + shape.placement.translation, axis=1)))
+    if isinstance(g, coal.Convex | coal.BVHModelBase):
+        return float(np.max(np.linalg.norm(shape_vertices(shape), axis=1)))
     g.computeLocalAABB()
     return float(np.linalg.norm(shape.placement.act(g.aabb_center)) + g.aabb_radius)
 
@@ -114,9 +113,8 @@ def lipschitz_radii(robot: Robot) -> NDArray[np.float64]:
     """``(n,)`` r_j: how far a link point can be from joint j's axis [m] (bound).
 
     The chain length from joint j's origin to the tip of the last intermediate link,
-    plus the largest collision radius; rigid link lengths do not depend on q. A
-    convex hull's radius is its farthest vertex from its joint's origin (it need
-    not hug the chain as a link capsule does).
+    plus the largest collision radius (:func:`_shape_radius`); rigid link lengths do
+    not depend on q.
     """
     data = robot.model.createData()
     q0 = robot.neutral()
