@@ -31,14 +31,16 @@ periods over 1 ms, the periods a preview spans (the previewer's rate is ``1 /
 (span * period)``, in simulated time), the run's step time per preview started
 (against the synchronous step: what slicing adds), the age of ``q_ref`` and the
 largest slice (a slice ends after the kernel call that reaches ``rows``: the GA's
-calls are cut into calls of about ``rows`` rows during a slice, a transition check
-is one call).
+calls and the transition checks are cut at the slice's rows left). The sliced runs'
+warm-up is 0.1 s (whole previews), the others' one period. The A/B of Python's
+garbage collector: 64 and 16 rows again with it off (``gc.disable()``) for the run.
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from pathlib import Path
@@ -58,20 +60,25 @@ ROOT = Path(__file__).resolve().parents[1]
 PANDA = ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"
 #: The sliced previewer's control period [s] (1 kHz) and its rows a period.
 SLICED_PERIOD, SLICED_ROWS = 1e-3, (64, 16, 1)
+#: The sliced runs: (rows a period, the garbage collector on); the A/B of the collector.
+SLICED_RUNS = [*((r, True) for r in SLICED_ROWS), (64, False), (16, False)]
+#: The sliced runs' warm-up [s]: whole previews (their chunked calls' first dispatch).
+SLICED_WARM = 0.1
 #: The split's control-step times reported for the Python law too (the A/B).
 SPLIT_KEYS = ("control_step_median_s", "control_step_back_to_back_median_s")
 
 
 def time_controller(
-    scen: Scenario, name: str, duration: float, period: float | None = None
+    scen: Scenario, name: str, duration: float, period: float | None = None, warm: float = 0.0
 ) -> dict[str, Any]:
     """Median and p95 step [s], steps and chart rows per step of one closed-loop run.
 
-    ``period`` [s]: the control period (default the scenario's).
+    ``period`` [s]: the control period (default the scenario's); ``warm`` [s]: the
+    warm-up run's duration (default one period: the reset and two steps).
     """
     period = period or scen.simulation.period
     rows = []
-    for d in (period, duration):  # a warm-up run (the reset, two steps), then the timed run
+    for d in (max(period, warm), duration):  # a warm-up run, then the timed run
         ctrl = scen.controller(name)
         before = ctrl.field.evaluations
         run = simulate(scen, ctrl, SimulationConfig(period=period, duration=d))
@@ -113,14 +120,24 @@ def time_split(scen: Scenario, multi_p95: float, duration: float, law: str) -> d
     }
 
 
-def time_sliced(scen: Scenario, rows: int, duration: float) -> dict[str, Any]:
-    """The sliced previewer at a 1 ms period: the whole step's times, the previews' spans."""
-    res = time_controller(scen, f"SlicedPreview@sliced.rows={rows}", duration, SLICED_PERIOD)
+def time_sliced(scen: Scenario, rows: int, duration: float, collect: bool) -> dict[str, Any]:
+    """The sliced previewer at a 1 ms period: the whole step's times, the previews' spans.
+
+    ``collect``: Python's cyclic garbage collector on (False: off during both runs).
+    """
+    name = f"SlicedPreview@sliced.rows={rows}"
+    if not collect:
+        gc.disable()
+    try:
+        res = time_controller(scen, name, duration, SLICED_PERIOD, SLICED_WARM)
+    finally:
+        gc.enable()
     ctrl, step = res["controller"], res["step_time"]
     assert isinstance(ctrl, SlicedPreview)
     span = float(np.median(np.diff(ctrl.cycle_starts)))  # periods from one start to the next
     return {
         "rows": rows,
+        "gc": collect,
         "period_s": SLICED_PERIOD,
         "step_median_s": float(np.median(step)),
         "step_p95_s": float(np.percentile(step, 95)),
@@ -189,7 +206,8 @@ def _row(scen: Scenario, name: str, r: dict[str, Any]) -> list[str]:
 
 def _sliced_row(r: dict[str, Any]) -> list[str]:
     return [
-        str(r["rows"]), f"{r['step_median_s'] * 1e3:.3f}", f"{r['step_mean_s'] * 1e3:.3f}",
+        f"{r['rows']}{'' if r['gc'] else ', gc off'}", f"{r['step_median_s'] * 1e3:.3f}",
+        f"{r['step_mean_s'] * 1e3:.3f}",
         f"{r['step_p95_s'] * 1e3:.3f}", f"{r['step_max_s'] * 1e3:.3f}",
         f"{r['periods_over_period']}/{r['steps']}", f"{r['preview_periods_median']:g}",
         f"{r['seconds_per_preview'] * 1e3:.2f}", f"{r['previewer_hz']:.0f}",
@@ -217,7 +235,7 @@ def main() -> None:
         print(f"split: {key} = {value}")
     for key in SPLIT_KEYS:
         print(f"split, Python law: {key} = {python_law[key]}")
-    sliced = [time_sliced(scenes[0], rows, split_duration) for rows in SLICED_ROWS]
+    sliced = [time_sliced(scenes[0], rows, split_duration, gc) for rows, gc in SLICED_RUNS]
     print_table(
         f"Sliced previewer ({split_duration:g} s at 1 ms on pa10-paper: the whole step)",
         ["rows/period", "median ms", "mean ms", "p95 ms", "max ms", "over 1 ms",

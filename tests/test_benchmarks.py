@@ -47,8 +47,9 @@ def test_controller_benchmark_runs():
     # the delay comes from the synchronous step's p95, so the schedule is no faster
     # than the previewer runs (its median)
     assert split["previewer_hz"] <= split["previewer_hz_measured"]
-    sliced = {r["rows"]: r for r in result["sliced"]}
-    assert set(sliced) == {64, 16, 1} and all(r["period_s"] == 1e-3 for r in sliced.values())
+    sliced = {(r["rows"], r["gc"]): r for r in result["sliced"]}
+    assert set(sliced) == {(64, True), (16, True), (1, True), (64, False), (16, False)}
+    assert all(r["period_s"] == 1e-3 for r in sliced.values())
     for r in sliced.values():  # a preview spans periods; its answer is older than one
         assert r["preview_periods_median"] > 1 and r["q_ref_age_max_s"] > r["period_s"]
         assert r["previewer_hz"] == pytest.approx(1 / (r["preview_periods_median"] * 1e-3))
@@ -57,7 +58,9 @@ def test_controller_benchmark_runs():
         assert r["seconds_per_preview"] > r["step_mean_s"]  # a preview spans periods
     assert set(result["step_mean_s"]) == set(result["step_median_s"])
     # fewer rows a period: a preview spans more periods
-    assert sliced[1]["preview_periods_median"] > sliced[64]["preview_periods_median"]
+    assert sliced[1, True]["preview_periods_median"] > sliced[64, True]["preview_periods_median"]
+    # the slices end at about their rows (the calls are cut at the rows left)
+    assert all(r["rows"] <= r["slice_rows_max"] <= r["rows"] + 8 for r in sliced.values())
 
 
 def test_step_profile_splits_the_whole_step():
@@ -212,7 +215,8 @@ def test_global_gap_lists_a_pair_of_controllers_from_the_sweep():
 
 def test_call_profile_runs_and_the_chunk_bounds_the_gas_calls():
     """``profile_calls.py``: with the counter's chunk the GA's calls shrink to about it
-    (a climb round or a candidate's tests over it), the transition checks do not."""
+    (a climb round or a candidate's tests over it), the transition checks to it plus a
+    point's retry."""
     whole, cut = _run("profile_calls.py"), _run("profile_calls.py", "--chunk", "4")
     assert whole["bench"] == cut["bench"] == "calls" and cut["chunk"] == 4
 
@@ -225,4 +229,4 @@ def test_call_profile_runs_and_the_chunk_bounds_the_gas_calls():
     w, c = by_caller(whole), by_caller(cut)
     ga = ("climb", "peaks", "offspring")
     assert all(c[k] <= 4 - 1 + 3 * 8 for k in ga) and max(w[k] for k in ga) > 4 - 1 + 3 * 8
-    assert c["check"] == w["check"]
+    assert c["check"] <= 4 + 1 < w["check"]

@@ -35,12 +35,23 @@ def _sliced(scen, rows=ROWS):
 
 
 def _counts(
-    ctrl: MultiPreview, state: ControlState, chunk: int | None
+    ctrl: MultiPreview, state: ControlState, chunk: int | None, sliced: bool = False
 ) -> tuple[np.ndarray, list[int]]:
     """One uninterrupted reference's q_ref and the work counter's values, one per change,
-    its GA kernel calls in chunks of ``chunk`` rows (as a sliced previewer's are)."""
+    its kernel calls in chunks of ``chunk`` rows, or (``sliced``) of the rows left in
+    slices of ``chunk`` rows (as a sliced previewer's are: a slice ends at the first
+    count ``chunk`` rows past its start, and the next starts there)."""
     seen: list[int] = []
-    ctrl.field.work.watcher, ctrl.field.work.chunk = seen.append, chunk
+    work, mark = ctrl.field.work, [ctrl.field.work.rows]
+
+    def watch(count: int) -> None:
+        seen.append(count)
+        if sliced and chunk is not None:
+            if count - mark[0] >= chunk:
+                mark[0] = count
+            work.chunk = chunk - (count - mark[0])
+
+    work.watcher, work.chunk = watch, chunk
     try:
         q_ref = ctrl.reference(state).q_ref
     finally:
@@ -89,11 +100,14 @@ def test_each_preview_is_an_uninterrupted_one_paused_by_rows(planar, states, row
         for n in range(c, end):  # the previous preview's answer, published at c
             assert np.array_equal(published[n], answer), (k, n)
             assert sliced.ages[n] == n - (starts[k - 1] if k else 0)
-        answer, counts = _counts(alone, states[c], rows)
+        answer, counts = _counts(alone, states[c], rows, sliced=True)
         want = _slices(counts, mark, rows)
         if end < len(states):  # a finished preview: its slices are those of the rule
             assert sliced.slice_rows[c:end] == want, k
         mark = counts[-1]
+    # the calls stop at the slice's rows left: a slice ends a climb round (2k = 4 rows)
+    # or a candidate's hill-valley tests past ``rows``, not a whole call of ``rows``
+    assert rows <= max(sliced.slice_rows) <= rows + 8, max(sliced.slice_rows)
 
 
 def test_in_closed_loop_the_paused_previews_answer_as_uninterrupted_ones(planar):
@@ -102,7 +116,7 @@ def test_in_closed_loop_the_paused_previews_answer_as_uninterrupted_ones(planar)
     They share the field with the paused previewer: its answers must not change.
     """
     sliced = _sliced(planar)
-    run = simulate(planar, sliced, SimulationConfig(duration=0.5))
+    run = simulate(planar, sliced, SimulationConfig(duration=0.8))
     pairs = zip(run.t, run.q, strict=True)
     states = [ControlState(float(t), Configuration(planar.robot, q)) for t, q in pairs]
     alone = planar.controller("MultiPreview")

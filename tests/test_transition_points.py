@@ -102,6 +102,31 @@ def test_whole_compiled_check_is_the_loop_on_compiled_points(checks):
     assert sooner or scen.name == "planar4", scen.name
 
 
+@pytest.mark.parametrize("chunk", [1, 5])
+def test_a_chunked_check_is_the_whole_check(checks, chunk):
+    """With the work counter's ``chunk`` set (as the sliced previewer sets it), a check
+    runs in kernel calls of at most ``chunk`` + 1 rows (a point's retry), counted as
+    each returns, with the one call's verdict, rows and smallest distance."""
+    scen, moves, fast, _ = checks
+    work = fast.field.work
+    steps: list[int] = []
+    calls = 0
+    for m in moves:
+        whole = fast.check(*m)
+        seen = [work.rows]
+        work.watcher, work.chunk = seen.append, chunk
+        try:
+            part = fast.check(*m)
+        finally:
+            work.watcher, work.chunk = None, None
+        assert part == whole, scen.name
+        assert seen[-1] - seen[0] == whole.rows
+        steps += np.diff(seen).tolist()
+        calls = max(calls, len(seen) - 1)
+    assert chunk <= max(steps) <= chunk + 1, (scen.name, steps)
+    assert calls > 2, scen.name  # checks were cut into several calls
+
+
 def test_field_work_counter_counts_the_compiled_rows(checks):
     _, moves, fast, slow = checks
     q_a, t_a, q_b, t_b = moves[-1]

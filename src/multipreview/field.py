@@ -56,12 +56,14 @@ class WorkCounter:
         rows: the rows solved so far.
         watcher: called with the new count after every change (None: nobody
             watches); the sliced previewer pauses in it (:class:`SlicedPreview`).
-        chunk: rows after which a fused GA kernel call (climb, peaks, generation)
-            or a fused solve on one chart thread returns and counts them (a climb
-            after its round, the peaks after the candidate's tests; None: one
-            call). The sliced previewer sets it to its rows a period, so that those
-            pause between such calls; the decisions are the same (``ga/fused.py``;
-            not chunked: parallel solves, ``configurations``, the Coal path).
+        chunk: rows after which a fused GA kernel call (climb, peaks, generation),
+            a fused solve on one chart thread or a compiled transition check returns
+            and counts them (a climb after its round, the peaks after the
+            candidate's tests, a check after a point's retry; None: one call). The
+            sliced previewer sets it to the rows left in its period (read before
+            each call), so that those pause between such calls at about its rows;
+            the decisions are the same (``ga/fused.py``, ``CompiledMoves``; not
+            chunked: parallel solves, ``configurations``, the Coal path).
     """
 
     def __init__(self) -> None:
@@ -267,14 +269,15 @@ class ChartField:
                 evaluated, else NaN.
             out: ``(S, status, residual, iterations, flags)``, each ``(N,)``.
         """
-        N, threads, chunk = Q.shape[0], self.fast.threads, self.work.chunk
+        N, threads = Q.shape[0], self.fast.threads
         cp, P, R, cap, ap, safety = args
         if threads == 1 or N == 1:
-            step = max(N if chunk is None else chunk, 1)
-            for a in range(0, N, step):
-                b = min(a + step, N)
+            a = 0
+            while a < N:  # the chunk read before each call: a sliced previewer lowers it
+                b = N if self.work.chunk is None else min(a + max(self.work.chunk, 1), N)
                 kf.field_range(a, b, Q, Z, cp, P, R, cap, ap, safety, known, out)
                 self.evaluations += b - a
+                a = b
             return
         previous = numba.get_num_threads()
         numba.set_num_threads(min(threads, max_threads()))

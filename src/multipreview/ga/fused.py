@@ -143,8 +143,9 @@ def row_problem(ga: GeneticAlgorithm, target: HandTarget) -> kf.RowProblem:
 def chunk(ga: GeneticAlgorithm) -> int:
     """Rows a kernel call may solve before it returns: the work counter's ``chunk``.
 
-    A sliced previewer sets it to its rows a period, so that a climb, the peaks and
-    a generation pause between calls; otherwise one call does all (a huge number).
+    A sliced previewer sets it to the rows left in its period, so that a climb, the
+    peaks and a generation pause between calls; otherwise one call does all (a huge
+    number). Read before each call: the previewer lowers it as the period's rows go.
     """
     c = ga.field.work.chunk
     return 2**62 if c is None else c
@@ -167,10 +168,10 @@ def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak |
     k = p.z.size
     dirs = np.vstack([np.eye(k), -np.eye(k)])
     z, q = np.array(p.z, dtype=float), np.array(p.q, dtype=float)
-    D, rp, S, h, budget = dirs.shape[0], row_problem(ga, target), float(p.S), float(h), chunk(ga)
+    D, rp, S, h = dirs.shape[0], row_problem(ga, target), float(p.S), float(h)
     scratch = np.empty((D, k)), np.empty((D, q.size)), np.empty(D)
-    while h >= 1e-3:  # in calls of ``budget`` rows (a sliced previewer's), else one
-        S, h, rows, done = kf.climb(z, q, S, h, dirs, ga.lower, ga.upper, rp, *scratch, budget)
+    while h >= 1e-3:  # in calls of the chunk's rows (a sliced previewer's), else one
+        S, h, rows, done = kf.climb(z, q, S, h, dirs, ga.lower, ga.upper, rp, *scratch, chunk(ga))
         if not done:
             return None
         count(ga, rows)
@@ -201,12 +202,12 @@ def peaks(
     W = cands.S.size
     if W == 0:
         return []
-    accepted, rp, budget = np.empty(max_peaks, dtype=np.intp), row_problem(ga, target), chunk(ga)
+    accepted, rp = np.empty(max_peaks, dtype=np.intp), row_problem(ga, target)
     accepted_count = start = 0
     while start < W:
         accepted_count, rows, done, start = kp.hill_peaks(
             cands.Z, cands.Q, cands.S, float(ga.config.niche_radius), merge, rp, accepted,
-            start, accepted_count, budget,
+            start, accepted_count, chunk(ga),
         )  # fmt: skip
         if not done:
             return None

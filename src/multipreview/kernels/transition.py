@@ -135,7 +135,7 @@ class MoveScratch(NamedTuple):
 
 
 #: :func:`_certify`'s verdicts on the points so far.
-_UNSAFE, _SAFE, _SPLIT = 0, 1, 2
+UNSAFE, SAFE, SPLIT = 0, 1, 2
 
 
 @njit(cache=True, nogil=True, error_model="numpy", **NO_NRT)
@@ -189,7 +189,7 @@ def _certify(f, Q, d, mp, bad):
     """
     for k in range(d.shape[0]):
         if not np.isfinite(d[k]) or d[k] <= 0:
-            return _UNSAFE
+            return UNSAFE
     split = False
     for i in range(d.shape[0] - 1):
         bound, widest = 0.0, 0.0
@@ -200,9 +200,9 @@ def _certify(f, Q, d, mp, bad):
         bad[i] = d[i] + d[i + 1] <= bound
         if bad[i]:
             if f[i + 1] - f[i] < mp.min_fraction or widest < mp.min_step:
-                return _UNSAFE
+                return UNSAFE
             split = True
-    return _SPLIT if split else _SAFE
+    return SPLIT if split else SAFE
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -220,35 +220,114 @@ def _merge(f, Q, d, bad, fm, Qm, dm):
     return f2, Q2, d2
 
 
+class MoveRun(NamedTuple):
+    """A transition check in progress (:func:`move_step` resumes it).
+
+    Attributes:
+        f: ``(N,)`` fractions of the move of the points solved and merged so far.
+        Q: ``(N, n)`` their configurations [rad].
+        d: ``(N,)`` their smallest link distances [m].
+        bad: ``(N - 1,)`` the segments whose midpoints ``fm`` are.
+        fm: ``(M,)`` the round's points: the first points, then the midpoints.
+        Qm: ``(M, n)`` their configurations [rad] (the first ``done`` solved).
+        dm: ``(M,)`` their distances [m].
+        T_v: the slowest joint's time at its speed limit [s].
+        counts: ``(2,)`` int64, updated in place: the round's points solved so far,
+            and the check's rows so far.
+    """
+
+    f: NDArray[np.float64]
+    Q: NDArray[np.float64]
+    d: NDArray[np.float64]
+    bad: NDArray[np.bool_]
+    fm: NDArray[np.float64]
+    Qm: NDArray[np.float64]
+    dm: NDArray[np.float64]
+    T_v: float
+    counts: NDArray[np.int64]
+
+
+#: :func:`move_step`'s verdict while points remain (besides ``UNSAFE``, ``SAFE``).
+PENDING = 3
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def move_begin(q_a, t_a, q_b, t_b, mp):
+    """The check's start: ``(reachable, run)``, the first points at most ``max_step`` apart.
+
+    Unreachable (a joint faster than its limit over ``t_b - t_a``): ``run``'s round is
+    empty. ``mp`` the :class:`MoveProblem`; configurations [rad], times [s].
+    """
+    span, T_v, n = 0.0, 0.0, q_a.shape[0]
+    reachable = True
+    for j in range(n):
+        dq = abs(q_b[j] - q_a[j])
+        reachable = reachable and dq <= mp.vmax[j] * (t_b - t_a) + 1e-12
+        span, T_v = max(span, dq), max(T_v, dq / mp.vmax[j])
+    m = max(1, int(np.ceil(span / mp.max_step))) if reachable else -1
+    fm = np.empty(m + 1)
+    for i in range(m):
+        fm[i] = i * (1.0 / m)  # np.linspace(0, 1, m + 1)
+    if m >= 0:
+        fm[m] = 1.0
+    empty = np.empty(0)
+    counts = np.zeros(2, dtype=np.int64)
+    run = MoveRun(empty, np.empty((0, n)), empty, np.zeros(0, dtype=np.bool_),
+                  fm, np.empty((m + 1, n)), np.empty(m + 1), T_v, counts)  # fmt: skip
+    return reachable, run
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _next_round(run, mp):
+    """Merge the solved round into the points: ``(verdict, run)``, the next round's midpoints."""
+    if run.f.shape[0] == 0:
+        f, Q, d = run.fm, run.Qm, run.dm
+    else:
+        f, Q, d = _merge(run.f, run.Q, run.d, run.bad, run.fm, run.Qm, run.dm)
+    bad = np.zeros(f.shape[0] - 1, dtype=np.bool_)
+    verdict = _certify(f, Q, d, mp, bad)
+    at = np.flatnonzero(bad) if verdict == SPLIT else np.empty(0, dtype=np.int64)
+    fm = 0.5 * (f[at] + f[at + 1])
+    run.counts[0] = 0
+    nxt = MoveRun(f, Q, d, bad, fm, np.empty((at.shape[0], Q.shape[1])),
+                  np.empty(at.shape[0]), run.T_v, run.counts)  # fmt: skip
+    return verdict, nxt
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def move_step(q_a, t_a, q_b, t_b, mp, run, budget):
+    """Resume the check ``run`` for about ``budget`` rows: ``(verdict, run, rows spent)``.
+
+    The points of each round are solved in order, and a call returns before a point
+    once it spent ``budget`` rows (so at most ``budget`` + 1: a point's retry), with
+    ``PENDING``; otherwise at the verdict, ``SAFE`` or ``UNSAFE``. Calls with any
+    budgets solve the same points in the same order as one call.
+    """
+    ws = MoveScratch(row_scratch(q_a.shape[0], mp.chart.rows.shape[0], mp.amsip.rows.shape[0]),
+                     np.empty(mp.chart.red.shape[0]), np.empty(3))  # fmt: skip
+    spent, c = 0, run.counts
+    while True:
+        while c[0] < run.fm.shape[0]:
+            if spent >= budget:
+                return PENDING, run, spent
+            k = c[0]
+            one = 1 + _round(run.fm[k : k + 1], q_a, q_b, t_a, t_b, run.T_v, mp,
+                             run.Qm[k : k + 1], run.dm[k : k + 1], ws)  # fmt: skip
+            spent, c[0], c[1] = spent + one, k + 1, c[1] + one
+        verdict, run = _next_round(run, mp)
+        if verdict != SPLIT:
+            return verdict, run, spent
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def check_move(q_a, t_a, q_b, t_b, mp):
     """``TransitionCheck.check`` of the move ``q_a`` at ``t_a`` -> ``q_b`` at ``t_b`` [rad, s].
 
-    Returns ``(safe, reachable, rows, min_distance [m])`` (``MoveCheck``'s fields).
+    Returns ``(safe, reachable, rows, min_distance [m])`` (``MoveCheck``'s fields):
+    :func:`move_begin`, then :func:`move_step` with no budget.
     """
-    span, T_v = 0.0, 0.0
-    for j in range(q_a.shape[0]):
-        dq = abs(q_b[j] - q_a[j])
-        if not dq <= mp.vmax[j] * (t_b - t_a) + 1e-12:
-            return False, False, 0, np.inf
-        span, T_v = max(span, dq), max(T_v, dq / mp.vmax[j])
-    m = max(1, int(np.ceil(span / mp.max_step)))
-    f = np.empty(m + 1)
-    for i in range(m):
-        f[i] = i * (1.0 / m)  # np.linspace(0, 1, m + 1)
-    f[m] = 1.0
-    n, cp = q_a.shape[0], mp.chart
-    ws = MoveScratch(row_scratch(n, cp.rows.shape[0], mp.amsip.rows.shape[0]),
-                     np.empty(cp.red.shape[0]), np.empty(3))  # fmt: skip
-    Q, d = np.empty((m + 1, n)), np.empty(m + 1)
-    rows = m + 1 + _round(f, q_a, q_b, t_a, t_b, T_v, mp, Q, d, ws)
-    while True:
-        bad = np.zeros(f.shape[0] - 1, dtype=np.bool_)
-        verdict = _certify(f, Q, d, mp, bad)
-        if verdict != _SPLIT:
-            return verdict == _SAFE, True, rows, d.min()
-        at = np.flatnonzero(bad)
-        fm = 0.5 * (f[at] + f[at + 1])
-        Qm, dm = np.empty((at.shape[0], Q.shape[1])), np.empty(at.shape[0])
-        rows += at.shape[0] + _round(fm, q_a, q_b, t_a, t_b, T_v, mp, Qm, dm, ws)
-        f, Q, d = _merge(f, Q, d, bad, fm, Qm, dm)
+    reachable, run = move_begin(q_a, t_a, q_b, t_b, mp)
+    if not reachable:
+        return False, False, 0, np.inf
+    verdict, run, _ = move_step(q_a, t_a, q_b, t_b, mp, run, 2**62)
+    return verdict == SAFE, True, run.counts[1], run.d.min()

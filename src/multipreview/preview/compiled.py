@@ -18,8 +18,9 @@ points of a move as ``TransitionCheck._solve`` does, in one call of
 :class:`CompiledMoves` makes the whole ``TransitionCheck.check`` of a move (its
 rounds of points and their certification) in one call of
 :func:`multipreview.kernels.transition.check_move`, where the hand path has a
-kernel table (:meth:`multipreview.path.HandPath.table`). :func:`move_times` is the
-check's timing of a move, for both.
+kernel table (:meth:`multipreview.path.HandPath.table`), or in resumable calls of
+about the work counter's ``chunk`` rows when it has one (the sliced previewer).
+:func:`move_times` is the check's timing of a move, for both.
 """
 
 from __future__ import annotations
@@ -184,13 +185,32 @@ class CompiledMoves:
         """``(safe, reachable, rows, min_distance [m])`` of a move.
 
         The move is ``q_a`` at ``t_a`` -> ``q_b`` at ``t_b`` (configurations [rad], [s]).
+        One kernel call, or, when the field's work counter has a ``chunk`` (the sliced
+        previewer's rows a period), calls of at most ``chunk`` + 1 rows, each counted
+        as it returns: the same points in the same order, so the same answer and rows.
         """
-        safe, reachable, rows, d = KT.check_move(
-            np.ascontiguousarray(q_a, dtype=float), float(t_a),
-            np.ascontiguousarray(q_b, dtype=float), float(t_b), self.problem,
-        )  # fmt: skip
+        move = (np.ascontiguousarray(q_a, dtype=float), float(t_a),
+                np.ascontiguousarray(q_b, dtype=float), float(t_b))  # fmt: skip
+        chunk = self.field.work.chunk
+        if chunk is not None:
+            return self._chunked(move, chunk)
+        safe, reachable, rows, d = KT.check_move(*move, self.problem)
         self.field.evaluations += rows
         return bool(safe), bool(reachable), int(rows), float(d)
+
+    def _chunked(
+        self, move: tuple[NDArray[np.float64], float, NDArray[np.float64], float], chunk: int
+    ) -> tuple[bool, bool, int, float]:
+        """:meth:`check` in calls of about ``chunk`` rows (``kernels.transition.move_step``)."""
+        reachable, run = KT.move_begin(*move, self.problem)
+        if not reachable:
+            return False, False, 0, float("inf")
+        verdict = KT.PENDING
+        while verdict == KT.PENDING:
+            verdict, run, spent = KT.move_step(*move, self.problem, run, max(chunk, 1))
+            self.field.evaluations += spent  # the sliced previewer may pause or lower it
+            chunk = self.field.work.chunk or chunk
+        return verdict == KT.SAFE, True, int(run.counts[1]), float(run.d.min())
 
 
 def move_times(

@@ -8,7 +8,7 @@ resumes where it paused, and pauses again at the first point where the chart + S
 rows it solved this period reach ``rows`` (the field's work counter,
 :class:`~multipreview.field.WorkCounter`, is the only place it is watched, so a
 pause falls between two kernel calls, never inside one; the counter's ``chunk``
-splits the GA's long calls into calls of about ``rows`` rows). When a preview finishes,
+splits the long calls so that a slice ends at about ``rows`` rows). When a preview finishes,
 its answer is published at the next period and the next preview starts there, on
 that period's state. The control step (Eqs. 27-28 and the safety term, the split's
 compiled law) runs every period on the last published ``q_ref``, as in
@@ -31,12 +31,15 @@ at 64 rows a period), so ``q_ref`` is older than with the synchronous controller
 :attr:`SlicedPreview.ages` records its age each period, and
 :attr:`SlicedPreview.cycle_starts` when each preview started (the previewer's rate,
 in simulated time). A period's time is the control step, the previewer's Python up
-to its pause and its last kernel call, which can overshoot ``rows`` by one call's
-rows. During a slice the work counter's ``chunk`` is ``rows``, so the GA's
-generations, climbs and peaks and the fused field solves on one chart thread run in
-calls of at most ``rows`` rows plus one climb round or one candidate's hill-valley
-tests, with the same decisions (``ga/fused.py``; ``tests/test_fused.py``); a
-transition check, and anything solved on several chart threads, is still one call
+to its pause and its last kernel call, which can overshoot ``rows``. During a
+slice the work counter's ``chunk`` is the slice's rows left (``rows`` at its start,
+lowered after each call), so the GA's generations, climbs and peaks, the fused field
+solves on one chart thread and the compiled transition checks run in calls that end
+the slice at ``rows`` rows plus at most one climb round, one candidate's hill-valley
+tests or one point's retry, with the same decisions (``ga/fused.py``,
+``CompiledMoves``; ``tests/test_fused.py``, ``tests/test_transition_points.py``,
+``tests/test_sliced.py``); anything solved on several chart threads, ``configurations``
+and the Coal path are still one call each
 (``benchmarks/bench_controller.py`` measures the periods' median, p95 and worst at
 1 ms, and the largest slice). A previewer that raises loses its preview (the
 exception reaches the caller; the next period starts a new one).
@@ -60,6 +63,7 @@ from greenlet import greenlet
 
 from multipreview.config import check_fields, require
 from multipreview.errors import MultipreviewError
+from multipreview.field import WorkCounter
 from multipreview.preview.base import ControlOutput, ControlState
 from multipreview.preview.compiled import CompiledLaw
 from multipreview.preview.multi_preview import MultiPreview
@@ -179,7 +183,7 @@ class SlicedPreview(SplitPreview):
         self._check_thread()
         work = self.field.work
         mark, saved, saved_chunk = work.rows, work.watcher, work.chunk
-        work.watcher = _Pause(self.sliced.rows, mark, worker, saved)
+        work.watcher = _Pause(self.sliced.rows, mark, worker, saved, work)
         work.chunk = self.sliced.rows
         worker.parent = greenlet.getcurrent()  # the pause returns to this caller
         try:
@@ -210,22 +214,33 @@ class SlicedPreview(SplitPreview):
 class _Pause:
     """The work counter's watcher in a slice: back to the control loop once its rows are spent.
 
-    It holds the worker weakly and not the controller (a paused worker's stack holds
-    this object), so a controller dropped mid-preview is freed with its worker. The
-    watcher that was installed before the slice is called first (chained).
+    Until then it sets the counter's ``chunk`` to the slice's rows left, so that the
+    next chunked call stops about where the slice ends. It holds the worker weakly
+    and not the controller (a paused worker's stack holds this object), so a
+    controller dropped mid-preview is freed with its worker. The watcher that was
+    installed before the slice is called first (chained).
     """
 
     def __init__(
-        self, rows: int, mark: int, worker: greenlet, chained: Callable[[int], None] | None
+        self,
+        rows: int,
+        mark: int,
+        worker: greenlet,
+        chained: Callable[[int], None] | None,
+        work: WorkCounter,
     ) -> None:
-        self.rows, self.mark, self.chained = rows, mark, chained
+        self.rows, self.mark, self.chained, self.work = rows, mark, chained, work
         self.worker = weakref.ref(worker)
 
     def __call__(self, count: int) -> None:
         if self.chained is not None:
             self.chained(count)
-        due = count - self.mark >= self.rows
-        if due and greenlet.getcurrent() is self.worker():  # no local holds the worker
-            parent = greenlet.getcurrent().parent
-            assert parent is not None  # set by the slice
-            parent.switch()
+        if greenlet.getcurrent() is not self.worker():  # not the preview's rows
+            return
+        left = self.rows - (count - self.mark)
+        if left > 0:
+            self.work.chunk = left
+            return
+        parent = greenlet.getcurrent().parent
+        assert parent is not None  # set by the slice
+        parent.switch()  # the next slice resumes here, with its own watcher and chunk
