@@ -32,8 +32,11 @@ periods over 1 ms, the periods a preview spans (the previewer's rate is ``1 /
 (against the synchronous step: what slicing adds), the age of ``q_ref`` and the
 largest slice (a slice ends after the kernel call that reaches ``rows``: the GA's
 calls and the transition checks are cut at the slice's rows left). The sliced runs'
-warm-up is 0.1 s (whole previews), the others' one period. The A/B of Python's
-garbage collector: 64 and 16 rows again with it off (``gc.disable()``) for the run.
+warm-up is 0.1 s (at 64 rows a period, whole previews: the chunked calls' first
+dispatch; the runs share the process), the others' one period. The A/B of Python's
+garbage collector: 64 and 16 rows again with it off (``gc.disable()``) for the run,
+after the runs with it on (one order: a single run does not separate the collector
+from the machine's drift).
 
 Usage: ``python benchmarks/bench_controller.py [--quick] [--baseline OLD.json]``
 """
@@ -62,7 +65,7 @@ PANDA = ROOT / "suites" / "generated" / "panda" / "panda-s0-002.toml"
 SLICED_PERIOD, SLICED_ROWS = 1e-3, (64, 16, 1)
 #: The sliced runs: (rows a period, the garbage collector on); the A/B of the collector.
 SLICED_RUNS = [*((r, True) for r in SLICED_ROWS), (64, False), (16, False)]
-#: The sliced runs' warm-up [s]: whole previews (their chunked calls' first dispatch).
+#: The sliced runs' warm-up [s]: at 64 rows, whole previews (the chunked calls' first dispatch).
 SLICED_WARM = 0.1
 #: The split's control-step times reported for the Python law too (the A/B).
 SPLIT_KEYS = ("control_step_median_s", "control_step_back_to_back_median_s")
@@ -126,12 +129,14 @@ def time_sliced(scen: Scenario, rows: int, duration: float, collect: bool) -> di
     ``collect``: Python's cyclic garbage collector on (False: off during both runs).
     """
     name = f"SlicedPreview@sliced.rows={rows}"
+    was = gc.isenabled()
     if not collect:
         gc.disable()
     try:
         res = time_controller(scen, name, duration, SLICED_PERIOD, SLICED_WARM)
     finally:
-        gc.enable()
+        if was:
+            gc.enable()
     ctrl, step = res["controller"], res["step_time"]
     assert isinstance(ctrl, SlicedPreview)
     span = float(np.median(np.diff(ctrl.cycle_starts)))  # periods from one start to the next

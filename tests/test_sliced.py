@@ -105,6 +105,7 @@ def test_each_preview_is_an_uninterrupted_one_paused_by_rows(planar, states, row
         if end < len(states):  # a finished preview: its slices are those of the rule
             assert sliced.slice_rows[c:end] == want, k
         mark = counts[-1]
+    assert sliced.field.work.chunk is None  # each slice restores the chunk it found
     # the calls stop at the slice's rows left: a slice ends a climb round (2k = 4 rows)
     # or a candidate's hill-valley tests past ``rows``, not a whole call of ``rows``
     assert rows <= max(sliced.slice_rows) <= rows + 8, max(sliced.slice_rows)

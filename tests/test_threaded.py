@@ -20,11 +20,13 @@ from multipreview.scenario import load_scenario
 
 def _loop(ts, q, ticks=100, dt=0.002, timeout=120.0):
     """A kinematic plant at ``dt`` [s] of simulated time per tick: at least ``ticks``
-    ticks and 3 new publications (the first call compiles the law: not counted)."""
+    ticks and 3 new publications (the first call compiles the law: not counted), and
+    until a tick used an answer made on a later state than the first (on a loaded
+    machine the first previews can all start from t = 0)."""
     t = 0.0
     dq, _ = ts.control(q, t, dt)
     first, start, used = len(ts.publications), time.perf_counter(), []
-    while len(used) < ticks or len(ts.publications) < first + 3:
+    while len(used) < ticks or len(ts.publications) < first + 3 or used[-1] <= 0.0:
         assert time.perf_counter() - start < timeout, "the previewer published too little"
         dq, pub = ts.control(q, t, dt)
         assert np.all(np.isfinite(dq))

@@ -127,6 +127,31 @@ def test_a_chunked_check_is_the_whole_check(checks, chunk):
     assert calls > 2, scen.name  # checks were cut into several calls
 
 
+def test_resumed_with_any_budgets_the_check_is_one_call(checks):
+    """``move_step`` with a budget drawn anew for each call (below 1 too: one point a
+    call), then resumed once finished: one ``check_move``'s answer, each call at most
+    its budget + 1 rows, and the finished check answers again with no rows."""
+    scen, moves, fast, _ = checks
+    assert fast.moves is not None
+    mp, rng = fast.moves.problem, np.random.default_rng(7)
+    for q_a, t_a, q_b, t_b in moves:
+        move = (np.ascontiguousarray(q_a), float(t_a), np.ascontiguousarray(q_b), float(t_b))
+        safe, reachable, rows, d = KT.check_move(*move, mp)
+        ok, run = KT.move_begin(*move, mp)
+        assert ok == reachable
+        if not ok:
+            continue
+        verdict, spent = KT.PENDING, []
+        while verdict == KT.PENDING:
+            budget = int(rng.integers(-2, 8))
+            verdict, run, used = KT.move_step(*move, mp, run, budget)
+            assert 1 <= used <= max(budget, 1) + 1
+            spent.append(used)
+        assert (verdict == KT.SAFE, sum(spent), run.d.min()) == (safe, rows, d), scen.name
+        again, run, used = KT.move_step(*move, mp, run, 3)
+        assert (again, used, run.counts[1]) == (verdict, 0, rows)
+
+
 def test_field_work_counter_counts_the_compiled_rows(checks):
     _, moves, fast, slow = checks
     q_a, t_a, q_b, t_b = moves[-1]

@@ -71,6 +71,10 @@ class WorkCounter:
         self.watcher: Callable[[int], None] | None = None
         self.chunk: int | None = None
 
+    def budget(self) -> int:
+        """Rows the next chunked call may solve: ``chunk``, at least 1; no limit without one."""
+        return 2**62 if self.chunk is None else max(int(self.chunk), 1)
+
     def set(self, rows: int) -> None:
         """Record the new count, then tell the watcher."""
         self.rows = int(rows)
@@ -274,7 +278,7 @@ class ChartField:
         if threads == 1 or N == 1:
             a = 0
             while a < N:  # the chunk read before each call: a sliced previewer lowers it
-                b = N if self.work.chunk is None else min(a + max(self.work.chunk, 1), N)
+                b = min(a + self.work.budget(), N)
                 kf.field_range(a, b, Q, Z, cp, P, R, cap, ap, safety, known, out)
                 self.evaluations += b - a
                 a = b

@@ -147,8 +147,7 @@ def chunk(ga: GeneticAlgorithm) -> int:
     peaks and a generation pause between calls; otherwise one call does all (a huge
     number). Read before each call: the previewer lowers it as the period's rows go.
     """
-    c = ga.field.work.chunk
-    return 2**62 if c is None else c
+    return ga.field.work.budget()
 
 
 def count(ga: GeneticAlgorithm, rows: int) -> None:

@@ -14,6 +14,10 @@ link-obstacle pair in closed form.
   :class:`~multipreview.kernels.path.PathTable`: the first points at most
   ``max_step`` apart, then every uncertified segment halved, the points and their
   order as the Python loop's.
+- :func:`move_begin` and :func:`move_step`: the same check in resumable calls of a
+  budget of rows each (a :class:`MoveRun` carries it between them; ``PENDING``
+  until the verdict), the points and their order as one call's; :func:`check_move`
+  is the two with no budget.
 """
 
 from __future__ import annotations
@@ -127,7 +131,7 @@ def move_points(Q, Z, f, q_a, q_b, cp, P, R, ap, lower, upper, d_out):
 
 
 class MoveScratch(NamedTuple):
-    """Work arrays of one :func:`check_move`: a row's scratch, a point's z and hand position."""
+    """Work arrays of one :func:`move_step` call: a row's scratch, a point's z and hand position."""
 
     row: RowScratch
     z: NDArray[np.float64]
@@ -160,7 +164,7 @@ def move_times(f, T_v, K_v, t_a, t_b, out):
 def _round(f, q_a, q_b, t_a, t_b, T_v, mp, Q, d, ws):
     """Solve the points ``f (N,)`` of the move into ``Q (N, n)``, ``d (N,)``; the retries.
 
-    ``ws`` the check's :class:`MoveScratch` (built once per move).
+    ``ws`` a :class:`MoveScratch` (built once per :func:`move_step` call).
     """
     retries = 0
     red = mp.chart.red
@@ -229,7 +233,7 @@ class MoveRun(NamedTuple):
         d: ``(N,)`` their smallest link distances [m].
         bad: ``(N - 1,)`` the segments whose midpoints ``fm`` are.
         fm: ``(M,)`` the round's points: the first points, then the midpoints.
-        Qm: ``(M, n)`` their configurations [rad] (the first ``done`` solved).
+        Qm: ``(M, n)`` their configurations [rad] (the first ``counts[0]`` solved).
         dm: ``(M,)`` their distances [m].
         T_v: the slowest joint's time at its speed limit [s].
         counts: ``(2,)`` int64, updated in place: the round's points solved so far,
@@ -286,7 +290,9 @@ def _next_round(run, mp):
         f, Q, d = _merge(run.f, run.Q, run.d, run.bad, run.fm, run.Qm, run.dm)
     bad = np.zeros(f.shape[0] - 1, dtype=np.bool_)
     verdict = _certify(f, Q, d, mp, bad)
-    at = np.flatnonzero(bad) if verdict == SPLIT else np.empty(0, dtype=np.int64)
+    if verdict != SPLIT:
+        bad[:] = False  # a finished check has no midpoints: resumed, it answers the same
+    at = np.flatnonzero(bad)
     fm = 0.5 * (f[at] + f[at + 1])
     run.counts[0] = 0
     nxt = MoveRun(f, Q, d, bad, fm, np.empty((at.shape[0], Q.shape[1])),
@@ -301,8 +307,11 @@ def move_step(q_a, t_a, q_b, t_b, mp, run, budget):
     The points of each round are solved in order, and a call returns before a point
     once it spent ``budget`` rows (so at most ``budget`` + 1: a point's retry), with
     ``PENDING``; otherwise at the verdict, ``SAFE`` or ``UNSAFE``. Calls with any
-    budgets solve the same points in the same order as one call.
+    budgets solve the same points in the same order as one call; a budget below 1
+    counts as 1 (a call solves at least a point), and a finished check resumed
+    answers its verdict again with no rows.
     """
+    budget = max(budget, 1)
     ws = MoveScratch(row_scratch(q_a.shape[0], mp.chart.rows.shape[0], mp.amsip.rows.shape[0]),
                      np.empty(mp.chart.red.shape[0]), np.empty(3))  # fmt: skip
     spent, c = 0, run.counts

@@ -149,7 +149,7 @@ class CompiledPoints:
 
 
 class CompiledMoves:
-    """``TransitionCheck.check`` of a move in one kernel call (the same verdicts and rows).
+    """``TransitionCheck.check`` of a move in one kernel call or resumable ones (same answers).
 
     Attributes:
         problem: the kernel's fixed inputs (:class:`~multipreview.kernels.transition.MoveProblem`).
@@ -186,30 +186,29 @@ class CompiledMoves:
 
         The move is ``q_a`` at ``t_a`` -> ``q_b`` at ``t_b`` (configurations [rad], [s]).
         One kernel call, or, when the field's work counter has a ``chunk`` (the sliced
-        previewer's rows a period), calls of at most ``chunk`` + 1 rows, each counted
-        as it returns: the same points in the same order, so the same answer and rows.
+        previewer's rows left in its period), calls of at most the counter's budget + 1
+        rows, the budget read before each and the rows counted as each returns: the
+        same points in the same order, so the same answer and rows.
         """
         move = (np.ascontiguousarray(q_a, dtype=float), float(t_a),
                 np.ascontiguousarray(q_b, dtype=float), float(t_b))  # fmt: skip
-        chunk = self.field.work.chunk
-        if chunk is not None:
-            return self._chunked(move, chunk)
+        if self.field.work.chunk is not None:
+            return self._chunked(move)
         safe, reachable, rows, d = KT.check_move(*move, self.problem)
         self.field.evaluations += rows
         return bool(safe), bool(reachable), int(rows), float(d)
 
     def _chunked(
-        self, move: tuple[NDArray[np.float64], float, NDArray[np.float64], float], chunk: int
+        self, move: tuple[NDArray[np.float64], float, NDArray[np.float64], float]
     ) -> tuple[bool, bool, int, float]:
-        """:meth:`check` in calls of about ``chunk`` rows (``kernels.transition.move_step``)."""
+        """:meth:`check` in calls of the counter's budget (``kernels.transition.move_step``)."""
         reachable, run = KT.move_begin(*move, self.problem)
         if not reachable:
             return False, False, 0, float("inf")
         verdict = KT.PENDING
         while verdict == KT.PENDING:
-            verdict, run, spent = KT.move_step(*move, self.problem, run, max(chunk, 1))
-            self.field.evaluations += spent  # the sliced previewer may pause or lower it
-            chunk = self.field.work.chunk or chunk
+            verdict, run, spent = KT.move_step(*move, self.problem, run, self.field.work.budget())
+            self.field.evaluations += spent  # the sliced previewer may pause, or lower the chunk
         return verdict == KT.SAFE, True, int(run.counts[1]), float(run.d.min())
 
 

@@ -150,7 +150,8 @@ class TransitionCheck:
             points: the compiled solve of the points (the same results), None for the
                 Python one; ``"auto"`` compiles it where the field allows
                 (:func:`~multipreview.evaluator.fast.analytic_distances`).
-            moves: ``"auto"``: the whole check of a move in one kernel call
+            moves: ``"auto"``: the whole check of a move in one kernel call, or in
+                resumable calls of the work counter's chunk when it has one
                 (:class:`~multipreview.preview.compiled.CompiledMoves`, the same
                 verdicts and rows) where the points are compiled and the path has a
                 kernel table (:meth:`~multipreview.path.HandPath.table`); None: the
