@@ -34,7 +34,8 @@ largest slice (a slice ends after the kernel call that reaches ``rows``: the GA'
 calls and the transition checks are cut at the slice's rows left). The sliced runs'
 warm-up is 0.1 s (at 64 rows a period, whole previews: the chunked calls' first
 dispatch; the runs share the process), the others' one period. The A/B of Python's
-garbage collector: 64 and 16 rows again with it off (``gc.disable()``) for the run,
+garbage collector (not with ``--quick``): 64 and 16 rows again with it off
+(``gc.disable()``) for the run,
 after the runs with it on (one order: a single run does not separate the collector
 from the machine's drift).
 
@@ -240,7 +241,8 @@ def main() -> None:
         print(f"split: {key} = {value}")
     for key in SPLIT_KEYS:
         print(f"split, Python law: {key} = {python_law[key]}")
-    sliced = [time_sliced(scenes[0], rows, split_duration, gc) for rows, gc in SLICED_RUNS]
+    runs = [(r, True) for r in SLICED_ROWS] if args.quick else SLICED_RUNS
+    sliced = [time_sliced(scenes[0], rows, split_duration, gc) for rows, gc in runs]
     print_table(
         f"Sliced previewer ({split_duration:g} s at 1 ms on pa10-paper: the whole step)",
         ["rows/period", "median ms", "mean ms", "p95 ms", "max ms", "over 1 ms",
