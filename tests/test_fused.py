@@ -340,18 +340,21 @@ def test_a_flagged_field_row_is_evaluated_again_by_the_evaluator(setup, monkeypa
     from multipreview import field as field_module
 
     scen, field = setup
-    rows = field_module.kf.field_rows
+    rows, flagged = field_module.kf.field_range, []
 
-    def flagging(*args):
-        rows(*args)
+    def flagging(start, stop, *args):  # the kernel ``ChartField.solve_rows`` calls
+        rows(start, stop, *args)
         S, _, _, _, flags = args[-1]
-        S[0], flags[0] = np.nan, True  # the kernel's S of a flagged row is not used
+        if start == 0:
+            S[0], flags[0] = np.nan, True  # the kernel's S of a flagged row is not used
+            flagged.append(start)
 
-    monkeypatch.setattr(field_module.kf, "field_rows", flagging)
+    monkeypatch.setattr(field_module.kf, "field_range", flagging)
     q0, red = scen.initial_configuration, field.redundant_index
     Z = q0[red] + np.random.default_rng(13).normal(0, 0.05, (4, red.size))
     Q0, target = np.repeat(q0[None], 4, axis=0), scen.path.target(0.2)
     got = field.solve(Z, target, Q0)
+    assert flagged == [0]  # the patch reached the solve (it patched a kernel no longer called)
     assert np.array_equal(got.S, _python_solve(field, Z, target, Q0)[1])
 
 

@@ -19,7 +19,7 @@ from numba import njit
 from multipreview import load_robot
 from multipreview.evaluator import link_shapes, make_evaluator
 from multipreview.evaluator.base import shape_vertices
-from multipreview.evaluator.fast import analytic_distances
+from multipreview.evaluator.fast import FastEvaluator, analytic_distances
 from multipreview.kernels import control as C
 from multipreview.kernels import distance as D
 from multipreview.kernels.hull import HullArrays, _hull_support
@@ -86,6 +86,16 @@ def _supports(prob, D_, start):
     return out
 
 
+def test_hull_distances_on_two_threads_are_one_threads(hull_panda):
+    """The evaluator's parallel pass carries the hulls (its problem stays a flat tuple of
+    arrays: numba's parallel loops take no nested tuple of arrays), the same bits."""
+    scene = _scene(*sorted(SHAPES))
+    Q = hull_panda.random_configurations(64, np.random.default_rng(9))
+    one, two = (FastEvaluator(hull_panda, TASK, scene, threads=t).evaluate(Q) for t in (1, 2))
+    assert np.array_equal(one.distances, two.distances) and np.isfinite(one.distances).all()
+    assert np.array_equal(one.S, two.S, equal_nan=True)
+
+
 def test_hill_climbing_finds_the_farthest_vertex(hull_panda):
     """From any start vertex, the support along a direction is the brute-force argmax."""
     prob = make_evaluator(hull_panda, TASK, _scene("box"), "fast").problem
@@ -126,12 +136,13 @@ def test_skipping_far_obstacles_changes_no_distance(hull_panda):
     assert np.array_equal(got, want)
     prob, fr, ds = ev.problem, frames_scratch(Q.shape[1]), D.distance_scratch()
     skipped = pairs = 0
-    for q in Q[:40]:  # the rule of hull_distance, replayed: nearest bound first
+    for q in Q[:40]:  # hull_distance's rule, replayed: the nearest bound, then in order
         chain_frames(q, prob, fr)
         for hh in range(prob.hull_joint.size):
             bounds = [D._hull_bound(prob, _centre(prob, fr, hh), hh, o) for o in range(4)]
+            first = int(np.argmin(bounds))
             best = np.inf
-            for o in np.argsort(bounds, kind="stable"):
+            for o in [first] + [o for o in range(4) if o != first]:
                 pairs += 1
                 if bounds[o] > 0 and bounds[o] >= best:
                     skipped += 1

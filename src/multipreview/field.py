@@ -260,10 +260,11 @@ class ChartField:
     ) -> None:
         """The fused row kernel on ``Q (N, nq)``, in place (the warm starts), into ``out``.
 
-        On this field's chart threads: one call of ``kernels/field.field_rows``, or of
-        ``field_rows_parallel`` in chunks when there are several, or on one thread in
-        calls of the work counter's ``chunk`` rows when it is set (rows are
-        independent: the same results). The rows are counted here, after each call.
+        On this field's chart threads: ``kernels/field.field_range`` on one thread, in
+        calls of the work counter's budget (one call without a ``chunk``; the budget
+        read before each), or ``field_rows_parallel`` in chunks when there are several
+        (rows are independent: the same results). The rows are counted here, after
+        each call.
 
         Args:
             Q: ``(N, nq)`` warm starts [rad], overwritten by the solutions.
@@ -299,7 +300,7 @@ class ChartField:
     def _solve_fused(
         self, Z: NDArray[np.float64], target: Targets, Q0: NDArray[np.float64]
     ) -> FieldResult:
-        """:meth:`solve` in one call of :func:`~multipreview.kernels.field.field_rows`.
+        """:meth:`solve` in one pass of the fused row kernel (:meth:`solve_rows`).
 
         Rows the evaluator kernel flags (it wants the reference backend for them) are
         evaluated again by the evaluator, as the GA's fused generation does.

@@ -114,7 +114,7 @@ def offspring(
     known_P = np.where(Pop.status == IKStatus.CONVERGED, Pop.S, np.nan)
     known = np.empty(N)
     out = (S, status, residual, its, flags)
-    threads, budget = ga.field.fast.threads, chunk(ga)
+    threads, budget = ga.field.fast.threads, ga.field.work.budget()
     split = (threads > 1 and N > 1) or N > budget
     if split:  # threads, or a sliced previewer's chunks: the field counts its rows
         kg.new_rows(
@@ -140,16 +140,6 @@ def row_problem(ga: GeneticAlgorithm, target: HandTarget) -> kf.RowProblem:
     return kf.RowProblem(cp, P[0], R[0], cap, ap, safety)
 
 
-def chunk(ga: GeneticAlgorithm) -> int:
-    """Rows a kernel call may solve before it returns: the work counter's ``chunk``.
-
-    A sliced previewer sets it to the rows left in its period, so that a climb, the
-    peaks and a generation pause between calls; otherwise one call does all (a huge
-    number). Read before each call: the previewer lowers it as the period's rows go.
-    """
-    return ga.field.work.budget()
-
-
 def count(ga: GeneticAlgorithm, rows: int) -> None:
     """Count ``rows`` solved rows on the GA and on its field's work counter."""
     ga.field.evaluations += rows
@@ -169,8 +159,9 @@ def climb(ga: GeneticAlgorithm, p: Peak, target: HandTarget, h: float) -> Peak |
     z, q = np.array(p.z, dtype=float), np.array(p.q, dtype=float)
     D, rp, S, h = dirs.shape[0], row_problem(ga, target), float(p.S), float(h)
     scratch = np.empty((D, k)), np.empty((D, q.size)), np.empty(D)
-    while h >= 1e-3:  # in calls of the chunk's rows (a sliced previewer's), else one
-        S, h, rows, done = kf.climb(z, q, S, h, dirs, ga.lower, ga.upper, rp, *scratch, chunk(ga))
+    while h >= 1e-3:  # in calls of the work counter's budget, read before each call
+        budget = ga.field.work.budget()
+        S, h, rows, done = kf.climb(z, q, S, h, dirs, ga.lower, ga.upper, rp, *scratch, budget)
         if not done:
             return None
         count(ga, rows)
@@ -206,7 +197,7 @@ def peaks(
     while start < W:
         accepted_count, rows, done, start = kp.hill_peaks(
             cands.Z, cands.Q, cands.S, float(ga.config.niche_radius), merge, rp, accepted,
-            start, accepted_count, chunk(ga),
+            start, accepted_count, ga.field.work.budget(),
         )  # fmt: skip
         if not done:
             return None
