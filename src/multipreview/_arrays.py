@@ -47,6 +47,18 @@ def as_batch(x: ArrayLike, width: int, name: str = "Q") -> NDArray[np.float64]:
     return np.ascontiguousarray(arr)
 
 
+def kernel_array(x: ArrayLike) -> NDArray[np.float64]:
+    """Return ``x`` as a contiguous, writeable float64 array: the one array type a kernel sees.
+
+    numba types a read-only array apart from a writeable one, so a read-only ``q`` (a
+    control state's, a robot's) would compile each kernel it reaches a second time:
+    tens of seconds for the control law or the transition check. A read-only ``x`` is
+    copied; any other contiguous float64 array is returned as is.
+    """
+    arr = np.ascontiguousarray(x, dtype=float)
+    return arr if arr.flags.writeable else arr.copy()
+
+
 def readonly(x: ArrayLike) -> NDArray[np.float64]:
     """Return a read-only float copy of ``x``."""
     arr = np.array(x, dtype=float)

@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from multipreview._arrays import as_batch, as_vector, readonly
+from multipreview._arrays import as_batch, as_vector, kernel_array, readonly
 from multipreview.errors import ChartError, IKError, ShapeError
 from multipreview.kinematics import Configuration, TaskSpace, pinv, rank_tolerance
 from multipreview.robot import Robot
@@ -481,7 +481,7 @@ class FastChart:
         status = np.empty(N, dtype=np.int8)
         residual = np.empty(N)
         iterations = np.empty(N, dtype=np.int64)
-        args = (Q, np.ascontiguousarray(Z, dtype=float), self.problem, P, R)
+        args = (Q, kernel_array(Z), self.problem, P, R)
         if self.threads > 1 and N > 1:
             previous = numba.get_num_threads()
             numba.set_num_threads(min(self.threads, max_threads()))
@@ -504,11 +504,11 @@ class FastChart:
             P, R = np.empty((N, 3)), np.empty((N, 3, 3))
             P[:], R[:] = target.position, target.rotation
         elif isinstance(target, TargetBatch):
-            P = np.ascontiguousarray(target.positions, dtype=float)
-            R = np.ascontiguousarray(target.rotations, dtype=float)
+            P = kernel_array(target.positions)
+            R = kernel_array(target.rotations)
         else:
-            P = np.ascontiguousarray([t.position for t in target], dtype=float)
-            R = np.ascontiguousarray([t.rotation for t in target], dtype=float)
+            P = kernel_array([t.position for t in target])
+            R = kernel_array([t.rotation for t in target])
         return P, R
 
     def solve_batch(self, Z: ArrayLike, target: HandTarget, Q0: ArrayLike | None = None) -> IKBatch:

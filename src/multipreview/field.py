@@ -16,6 +16,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from multipreview._arrays import kernel_array
 from multipreview.chart import (
     FastChart,
     HandTarget,
@@ -212,7 +213,7 @@ class ChartField:
     ) -> ChartSolution:
         """Chart solves for redundant values ``Z: (N, k)`` from warm starts ``Q0: (N, nq)``."""
         Q, status, residual, iterations = self.fast.solve_raw(
-            np.ascontiguousarray(Z, dtype=float), target, np.ascontiguousarray(Q0, dtype=float)
+            kernel_array(Z), target, kernel_array(Q0)
         )
         self.evaluations += Q.shape[0]
         return ChartSolution(Q, status, residual, iterations)
@@ -310,7 +311,7 @@ class ChartField:
         S, status, flags = np.empty(N), np.empty(N, dtype=np.int8), np.empty(N, dtype=np.bool_)
         residual, iterations = np.empty(N), np.empty(N, dtype=np.int64)
         self.solve_rows(
-            Q, np.ascontiguousarray(Z, dtype=float), self.kernel_rows(target, N),
+            Q, kernel_array(Z), self.kernel_rows(target, N),
             np.full(N, np.nan), (S, status, residual, iterations, flags),
         )  # fmt: skip
         if flags.any():

@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from multipreview._arrays import kernel_array
 from multipreview._toml import check_keys, number, vector
 from multipreview.chart import HandTarget
 from multipreview.errors import MultipreviewError
@@ -356,12 +357,12 @@ def _table(
 
     return PathTable(
         velocity_line, np.array(start), np.array(velocity, dtype=float), float(path.duration),
-        float(speed), np.ascontiguousarray(bounds, dtype=float),
+        float(speed), kernel_array(bounds),
         np.array([LINE if line else ARC for line in lines], dtype=np.int64),
         rows(origin), rows(delta),
         rows([np.cross(s.axis, d) for s, d in zip(segments, delta, strict=True)]),
         np.array([s.angle for s in segments], dtype=float),
-        np.ascontiguousarray(path.rotation, dtype=float),
+        kernel_array(path.rotation),
     )  # fmt: skip
 
 

@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from multipreview._arrays import kernel_array
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator.base import (
     Evaluator,
@@ -111,7 +112,7 @@ class FastEvaluator(Evaluator):
         vols = np.zeros((N, L))
         dists = np.zeros((N, L))
         flags = np.zeros(N, dtype=np.bool_)
-        Qc = np.ascontiguousarray(Q, dtype=float)
+        Qc = kernel_array(Q)
         if self.threads == 1 or N == 1:
             K.evaluate_serial(Qc, self.problem, ranks, vols, dists, flags)
         else:

@@ -19,6 +19,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from multipreview._arrays import kernel_array
 from multipreview.chart import HandTarget
 from multipreview.errors import MultipreviewError
 from multipreview.field import ChartField
@@ -260,7 +261,7 @@ class GeneticAlgorithm:
 
         ``field`` defaults to :attr:`field` (the GA's Newton cap).
         """
-        Zc = np.ascontiguousarray(Z, dtype=float)
+        Zc = kernel_array(Z)
         res = (field or self.field).solve(Zc, target, Q0)
         self.evaluations += Zc.shape[0]
         return Population(Zc, res.Q, res.S, res.status)

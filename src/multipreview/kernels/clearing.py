@@ -6,6 +6,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from multipreview._arrays import kernel_array
+
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _niche_of(Z, winners, nw, i, radius):
@@ -63,7 +65,5 @@ def clearing(
     """
     keep = np.zeros(fitness.size, dtype=np.bool_)
     order = np.argsort(-fitness, kind="stable")
-    clearing_kernel(
-        np.ascontiguousarray(Z, dtype=float), fitness, order, float(radius), int(capacity), keep
-    )
+    clearing_kernel(kernel_array(Z), fitness, order, float(radius), int(capacity), keep)
     return keep

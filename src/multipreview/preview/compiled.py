@@ -31,6 +31,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from multipreview._arrays import kernel_array
 from multipreview.errors import MultipreviewError, ShapeError
 from multipreview.evaluator.fast import FastEvaluator
 from multipreview.field import ChartField
@@ -139,10 +140,10 @@ class CompiledPoints:
         Z = np.ascontiguousarray(Q[:, self.field.redundant_index])
         d = np.empty(Q.shape[0])
         retries = KT.move_points(
-            Q, Z, np.ascontiguousarray(f, dtype=float),
-            np.ascontiguousarray(ends[0], dtype=float), np.ascontiguousarray(ends[1], dtype=float),
-            self.field.fast.problem, np.ascontiguousarray(P, dtype=float),
-            np.ascontiguousarray(R, dtype=float), self.evaluator.problem, *self.limits, d,
+            Q, Z, kernel_array(f),
+            kernel_array(ends[0]), kernel_array(ends[1]),
+            self.field.fast.problem, kernel_array(P),
+            kernel_array(R), self.evaluator.problem, *self.limits, d,
         )  # fmt: skip
         self.field.evaluations += Q.shape[0] + retries
         return MovePoints(Q, d, int(retries))
@@ -175,8 +176,8 @@ class CompiledMoves:
         self.field = points.field
         self.problem = KT.MoveProblem(
             points.field.fast.problem, points.evaluator.problem, path, *points.limits,
-            np.ascontiguousarray(points.field.robot.velocity_limit, dtype=float),
-            np.ascontiguousarray(radii, dtype=float), float(K_v), *map(float, steps),
+            kernel_array(points.field.robot.velocity_limit),
+            kernel_array(radii), float(K_v), *map(float, steps),
         )  # fmt: skip
 
     def check(
@@ -190,8 +191,8 @@ class CompiledMoves:
         rows, the budget read before each and the rows counted as each returns: the
         same points in the same order, so the same answer and rows.
         """
-        move = (np.ascontiguousarray(q_a, dtype=float), float(t_a),
-                np.ascontiguousarray(q_b, dtype=float), float(t_b))  # fmt: skip
+        move = (kernel_array(q_a), float(t_a),
+                kernel_array(q_b), float(t_b))  # fmt: skip
         if self.field.work.chunk is not None:
             return self._chunked(move)
         safe, reachable, rows, d = KT.check_move(*move, self.problem)
@@ -217,7 +218,7 @@ def move_times(
 ) -> NDArray[np.float64]:
     """When the arm is at fractions ``f (N,)`` of a move [s] (``kernels.transition.move_times``)."""
     out = np.empty(np.size(f))
-    KT.move_times(np.ascontiguousarray(f, dtype=float).ravel(), float(T_v), float(K_v),
+    KT.move_times(kernel_array(f).ravel(), float(T_v), float(K_v),
                   float(t_a), float(t_b), out)  # fmt: skip
     return out
 
@@ -252,7 +253,7 @@ class CompiledLaw:
             **{f: getattr(chart, f) for f in fields if f in chart._fields},  # chain, joints
             **{f: getattr(ev.problem, f) for f in fields if f.startswith(SHAPE_FIELDS)},
             n_links=int(ev.n_links),
-            vmax=np.ascontiguousarray(robot.velocity_limit, dtype=float),
+            vmax=kernel_array(robot.velocity_limit),
             d_s=float(ev.scene.safety_distance),
             K_p=gains.K_p, K_v=gains.K_v, K_s=gains.K_s, phi_m=gains.barrier_potential(),
             h=gains.h, K_l=gains.K_l, limit_margin=gains.limit_margin,
@@ -282,7 +283,7 @@ class CompiledLaw:
                 ``Controller.velocities``), or the rows' bounds overflow.
         """
         arrays = (q, q_ref, linear, pose[0], pose[1])
-        return _solved(K.control_law, (*map(_floats, arrays), self.problem), where)
+        return _solved(K.control_law, (*map(kernel_array, arrays), self.problem), where)
 
     def __getstate__(self) -> dict[str, object]:
         """Pickled without the handle (a numba structref); :meth:`__setstate__` rebuilds it."""
@@ -324,16 +325,8 @@ class CompiledLaw:
                 "CompiledLaw.step needs the path's kernel table (a line or segment path "
                 "with a constant orientation); use velocities() with the feed-forward"
             )
-        args = (_floats(q), _floats(q_ref), float(t), float(dt), self.handle)
+        args = (kernel_array(q), kernel_array(q_ref), float(t), float(dt), self.handle)
         return _solved(K.control_step, args, (name, t))
-
-
-def _floats(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``x`` as contiguous float64.
-
-    One kernel signature: a strided or float32 array would compile another in the loop.
-    """
-    return np.ascontiguousarray(x, dtype=float)
 
 
 def _solved(
