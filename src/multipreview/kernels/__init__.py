@@ -14,7 +14,9 @@
 - :mod:`~multipreview.kernels.path`: a constant-orientation hand path as arrays, its positions;
 - :mod:`~multipreview.kernels.transition`: the transition check of a move, and its points;
 - :mod:`~multipreview.kernels.planning`: the global reference's DP step with checked moves;
-- :mod:`~multipreview.kernels.control`: the control law (Eqs. 27-28, the barriers, NNLS).
+- :mod:`~multipreview.kernels.control`: the control law (Eqs. 27-28, the barriers, NNLS);
+- :mod:`~multipreview.kernels.cache`: numba's cache of these, dropped when a source changes
+  (numba keys a kernel on its own file only; importing this package checks it).
 
 Inputs travel as flat :class:`typing.NamedTuple` s of arrays (a problem, built once
 by the Python wrapper) and scratch NamedTuples built once per batch or thread
@@ -41,6 +43,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from multipreview.kernels import cache
+
 #: Chart status codes of the compiled solver (= ``multipreview.chart.IKStatus``).
 CONVERGED, JOINT_LIMIT, NO_CONVERGENCE = 0, 1, 2
 
@@ -51,3 +55,5 @@ OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER = 0, 1, 2, 3, -1
 #: ``njit`` options of a kernel that allocates nothing: no reference counting
 #: (``_nrt`` is numba's flag for it).
 NO_NRT: dict[str, Any] = {"_nrt": False}
+
+cache.refresh()  # before any kernel is loaded from numba's cache: they load at first call
