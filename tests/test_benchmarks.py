@@ -63,6 +63,14 @@ def test_controller_benchmark_runs():
     assert all(r["rows"] <= r["slice_rows_max"] <= r["rows"] + 8 for r in sliced.values())
 
 
+def test_compile_profile_counts_one_signature_a_kernel():
+    """``profile_compile.py --quick``: the clearing kernel compiled once, on a cold cache."""
+    result = _run("profile_compile.py")
+    assert result["bench"] == "compile" and result["workload"] == "clearing"
+    name = "multipreview.kernels.clearing.clearing_kernel"
+    assert result["signatures"] == {name: 1} and 0 < result["compile_s"] <= result["wall_s"]
+
+
 def test_step_profile_splits_the_whole_step():
     out = subprocess.run(
         [sys.executable, str(BENCH / "profile_step.py"), "--duration", "0.1"],

@@ -100,3 +100,53 @@ def test_the_evaluator_gets_writeable_arrays_from_a_read_only_batch(pa10, monkey
     Q = readonly(np.repeat(scen.initial_configuration[None], 2, axis=0))
     seen = _calls(monkeypatch, KA, "evaluate_serial", lambda: ctrl.field.evaluator.evaluate(Q))
     assert seen == [True]
+
+
+def _nested(x: Any) -> Iterator[np.ndarray]:
+    if isinstance(x, np.ndarray):
+        yield x
+    elif isinstance(x, tuple):
+        for a in x:
+            yield from _nested(a)
+
+
+def test_every_problem_holds_writeable_arrays_and_keeps_its_type_pickled(pa10):
+    """A problem's arrays are its numba type: a read-only one (a robot's limits) became
+    writeable in a pickled copy, whose type then compiled the law again (a test pickles
+    the law)."""
+    import pickle
+
+    import numba
+
+    scen, ctrl = pa10
+    law = CompiledLaw(ctrl.field, ctrl.gains, scen.path.table())
+    check = TransitionCheck(ctrl.field, ctrl.path, ctrl.gains.K_v)
+    assert check.moves is not None and check.points is not None
+    problems = {
+        "law": law.problem,
+        "move": check.moves.problem,
+        "chart": ctrl.field.fast.problem,
+        "evaluator": ctrl.field.evaluator.problem,
+        "points": check.points.evaluator.problem,
+    }
+    for name, prob in problems.items():
+        assert all(a.flags.writeable for a in _nested(prob)), name
+        assert numba.typeof(pickle.loads(pickle.dumps(prob))) == numba.typeof(prob), name
+
+
+def test_the_ga_kernels_get_writeable_arrays_from_a_scenario_s_chart(monkeypatch):
+    """A scenario's chart home is read-only; the generation's kernel gets a copy (not
+    spied on: ``new_rows``, which ``offspring_rows`` calls, so compiled code names it)."""
+    from multipreview.kernels import ga as KG
+    from multipreview.kinematics import Configuration
+    from multipreview.preview import ControlState
+
+    scen = load_scenario("pa10-paper")
+    ctrl = scen.controller("MultiPreview")
+    assert not ctrl.gas[0].chart.home.flags.writeable  # the case this test is for
+    seen = {"offspring_rows": _watched(monkeypatch, KG, "offspring_rows")}
+    state = ControlState(0.0, Configuration(scen.robot, scen.initial_configuration))
+    ctrl.prepare(state)
+    for k in range(2):
+        ctrl.stages(ControlState(0.01 * k, state.conf))
+    assert all(s and all(s) for s in seen.values()), seen

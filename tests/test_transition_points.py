@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from bench_transition import recorded_moves
+from multipreview._arrays import kernel_array
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import make_evaluator
 from multipreview.field import ChartField
@@ -135,8 +136,8 @@ def test_resumed_with_any_budgets_the_check_is_one_call(checks):
     assert fast.moves is not None
     mp, rng = fast.moves.problem, np.random.default_rng(7)
     for q_a, t_a, q_b, t_b in moves:
-        move = (np.ascontiguousarray(q_a), float(t_a), np.ascontiguousarray(q_b), float(t_b))
-        safe, reachable, rows, d = KT.check_move(*move, mp)
+        move = (kernel_array(q_a), float(t_a), kernel_array(q_b), float(t_b))  # writeable:
+        safe, reachable, rows, d = KT.check_move(*move, mp)  # the wrappers' one signature
         ok, run = KT.move_begin(*move, mp)
         assert ok == reachable
         if not ok:

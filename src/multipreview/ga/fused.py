@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from multipreview._arrays import kernel_array
 from multipreview.chart import HandTarget, IKStatus
 from multipreview.field import fused_rows
 from multipreview.ga.operators import BlendCrossover, GaussianMutation, TournamentSelection
@@ -60,8 +61,8 @@ def operators(ga: GeneticAlgorithm) -> kg.Operators:
         float(ga.crossover.rate),
         float(ga.mutation.rate),
         float(ga.config.mating_radius),
-        np.ascontiguousarray(ga.lower),
-        np.ascontiguousarray(ga.upper),
+        kernel_array(ga.lower),
+        kernel_array(ga.upper),
     )
 
 
@@ -86,7 +87,7 @@ def draws(ga: GeneticAlgorithm, size: int, n_child: int, n_imm: int) -> kg.Draws
         Qr = ga.chart.robot.random_configurations(int(anywhere.sum()), rng)
     else:
         Zi, anywhere, Qr = np.empty((0, k)), np.zeros(0, np.bool_), np.empty((0, ga.lower.size))
-    return kg.Draws(ia, ib, blend, keep, hit, noise, Zi, anywhere, np.ascontiguousarray(Qr))
+    return kg.Draws(ia, ib, blend, keep, hit, noise, Zi, anywhere, kernel_array(Qr))
 
 
 def offspring(
@@ -114,17 +115,16 @@ def offspring(
     known_P = np.where(Pop.status == IKStatus.CONVERGED, Pop.S, np.nan)
     known = np.empty(N)
     out = (S, status, residual, its, flags)
+    home = kernel_array(ga.chart.home)  # a scenario's is read-only: another signature
     threads, budget = ga.field.fast.threads, ga.field.work.budget()
     split = (threads > 1 and N > 1) or N > budget
     if split:  # threads, or a sliced previewer's chunks: the field counts its rows
-        kg.new_rows(
-            Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), ga.chart.home, Z, Q, known
-        )
+        kg.new_rows(Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), home, Z, Q, known)
         ga.field.solve_rows(Q, Z, fld, known, out)
         ga.evaluations += N
     else:
         kg.offspring_rows(
-            Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), ga.chart.home, fld,
+            Pop.Z, Pop.Q, Pop.S, known_P, shared, dr, operators(ga), home, fld,
             Z, Q, known, out,
         )  # fmt: skip
     if flags.any():

@@ -15,8 +15,9 @@
 - :mod:`~multipreview.kernels.transition`: the transition check of a move, and its points;
 - :mod:`~multipreview.kernels.planning`: the global reference's DP step with checked moves;
 - :mod:`~multipreview.kernels.control`: the control law (Eqs. 27-28, the barriers, NNLS);
-- :mod:`~multipreview.kernels.cache`: numba's cache of these, dropped when a source changes
-  (numba keys a kernel on its own file only; importing this package checks it).
+- :mod:`~multipreview.kernels.cache`: numba's cache of these, a directory per version of
+  the sources (numba checks a kernel against its own file only); this package imports
+  every kernel module inside it.
 
 Inputs travel as flat :class:`typing.NamedTuple` s of arrays (a problem, built once
 by the Python wrapper) and scratch NamedTuples built once per batch or thread
@@ -56,4 +57,23 @@ OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER = 0, 1, 2, 3, -1
 #: (``_nrt`` is numba's flag for it).
 NO_NRT: dict[str, Any] = {"_nrt": False}
 
-cache.refresh()  # before any kernel is loaded from numba's cache: they load at first call
+# numba picks each kernel's cache directory as it is decorated: every kernel module is
+# imported here, inside this version's directory (kernels/cache.py)
+with cache.located():
+    from multipreview.kernels import (  # noqa: F401
+        amsip,
+        chart,
+        clearing,
+        control,
+        distance,
+        field,
+        ga,
+        hull,
+        kinematics,
+        linalg,
+        model,
+        path,
+        peaks,
+        planning,
+        transition,
+    )

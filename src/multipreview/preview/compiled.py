@@ -117,7 +117,7 @@ class CompiledPoints:
         ev = closed_form_evaluator(field, "the compiled transition check", "the Python check")
         self.field, self.evaluator = field, ev
         robot = field.robot
-        self.limits = (np.ascontiguousarray(robot.lower), np.ascontiguousarray(robot.upper))
+        self.limits = (kernel_array(robot.lower), kernel_array(robot.upper))
 
     def solve(
         self,
