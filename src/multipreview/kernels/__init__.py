@@ -42,6 +42,8 @@ The chart kernel's status codes are defined here once; they equal
 
 from __future__ import annotations
 
+import importlib
+import pkgutil
 from typing import Any
 
 from multipreview.kernels import cache
@@ -57,23 +59,8 @@ OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER = 0, 1, 2, 3, -1
 #: (``_nrt`` is numba's flag for it).
 NO_NRT: dict[str, Any] = {"_nrt": False}
 
-# numba picks each kernel's cache directory as it is decorated: every kernel module is
-# imported here, inside this version's directory (kernels/cache.py)
+# numba picks each kernel's cache directory as it is decorated: every module of this
+# package is imported here, inside this version's directory (kernels/cache.py)
 with cache.located():
-    from multipreview.kernels import (  # noqa: F401
-        amsip,
-        chart,
-        clearing,
-        control,
-        distance,
-        field,
-        ga,
-        hull,
-        kinematics,
-        linalg,
-        model,
-        path,
-        peaks,
-        planning,
-        transition,
-    )
+    for _module in pkgutil.iter_modules(__path__):
+        importlib.import_module(f"{__name__}.{_module.name}")

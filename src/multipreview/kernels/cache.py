@@ -7,15 +7,17 @@ file change (its documentation says so; numba issue 1833): after an edit, or a
 load the old distances from the cache.
 
 So the kernels are cached in a directory named after a digest of every kernel
-source: ``<base>/multipreview-kernels-<digest>``, ``<base>`` being ``NUMBA_CACHE_DIR`` when set,
-else ``kernels/__pycache__`` when writable, else ``$XDG_CACHE_HOME/multipreview``
-(``~/.cache``). :func:`located` points numba there while the kernel modules are
-decorated (numba picks a kernel's cache directory then; ``multipreview.kernels``
-imports them all inside it) and puts numba's setting back after. A process that
-still runs older sources keeps writing to the older directory, so it can never put
-old code where newer sources look. The files of the other ``multipreview-kernels-*`` directories
-are removed (their directories stay, so a process still writing there does not
-fail), and so are cache files numba wrote straight into ``<base>`` before.
+source, ``<base>/multipreview-kernels-<digest>``: :func:`located` points numba
+there while the kernel modules are decorated (numba picks a kernel's cache
+directory then; ``multipreview.kernels`` imports every module of the package inside
+it) and puts numba's setting back after. ``<base>`` is the first writable of
+``NUMBA_CACHE_DIR``, ``kernels/__pycache__``, ``$XDG_CACHE_HOME/multipreview``
+(``~/.cache``) and the temporary directory. A process that still runs older sources
+keeps writing to the older directory, so it can never put old code where newer
+sources look. This checkout's files in the other versions' directories, and in
+numba's own layout from before, are removed when they can be (their directories
+stay, so a process still writing there does not fail); another checkout sharing the
+base keeps its own.
 """
 
 from __future__ import annotations
@@ -23,11 +25,10 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
-
-from multipreview.errors import MultipreviewError
 
 _HERE = Path(__file__).resolve().parent
 
@@ -58,55 +59,75 @@ def _writable(path: Path) -> bool:
     return os.access(path, os.W_OK)
 
 
-def base_dir(folder: Path = _HERE) -> Path:
-    """Where the ``multipreview-kernels-*`` directories go (see the module docstring)."""
-    if _config().CACHE_DIR:
-        return Path(_config().CACHE_DIR)
-    if _writable(folder / "__pycache__"):
-        return folder / "__pycache__"
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "multipreview"
+def base_dir(folder: Path = _HERE) -> Path | None:
+    """Where the ``multipreview-kernels-*`` directories go (None: nowhere writable).
 
-
-def remove_other_versions(base: Path, keep: Path) -> int:
-    """Remove numba's cache files under ``base`` but those in ``keep``; returns how many.
-
-    The files of every ``base/multipreview-kernels-*`` directory but ``keep``, and those directly
-    in ``base``. Directories stay (a process writing there goes on).
-
-    Raises:
-        MultipreviewError: a file could not be removed (it names it).
+    The first writable of ``NUMBA_CACHE_DIR``, ``folder/__pycache__``,
+    ``$XDG_CACHE_HOME/multipreview`` (``~/.cache``) and the temporary directory's.
     """
-    paths = [p for p in base.iterdir() if p.is_file()] if base.is_dir() else []
-    for other in base.glob("multipreview-kernels-*"):
-        if other.is_dir() and other != keep:
-            paths += [p for p in other.rglob("*") if p.is_file()]
+    xdg = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    bases = [Path(_config().CACHE_DIR)] if _config().CACHE_DIR else []
+    bases += [folder / "__pycache__", xdg / "multipreview"]
+    bases.append(Path(tempfile.gettempdir()) / "multipreview")
+    return next((b for b in bases if _writable(b)), None)
+
+
+def checkout_subdir(folder: Path = _HERE) -> str:
+    """The subdirectory numba gives ``folder``'s kernels in a cache directory.
+
+    One per checkout (a hash of the folder's path): two checkouts that share a base
+    neither share nor remove each other's files.
+    """
+    from numba.core.caching import UserProvidedCacheLocator
+
+    return str(UserProvidedCacheLocator.get_suitable_cache_subpath(str(folder / "_.py")))
+
+
+def remove_other_versions(base: Path, keep: Path, folder: Path = _HERE) -> int:
+    """Remove this checkout's numba cache files under ``base`` but those in ``keep``.
+
+    They are the files of ``base/multipreview-kernels-*/<checkout_subdir>`` but
+    ``keep``'s, and those of numba's own layout before the versions (``base`` itself
+    for ``folder/__pycache__``, else ``base/<checkout_subdir>``). Directories stay (a
+    process writing there goes on). Best effort: a file that cannot go stays (it only
+    takes space; no version but its own reads it). Returns how many went.
+    """
+    sub = checkout_subdir(folder)
+    dirs = [base if base == folder / "__pycache__" else base / sub]
+    dirs += [d / sub for d in base.glob("multipreview-kernels-*") if d != keep]
     removed = 0
-    for p in paths:
-        if p.suffix in CACHE_SUFFIXES:
-            try:
-                p.unlink(missing_ok=True)
-            except OSError as exc:
-                msg = f"cannot remove the stale numba cache file {p}: {exc}"
-                raise MultipreviewError(msg) from exc
-            removed += 1
+    for d in dirs:
+        for p in d.glob("*") if d.is_dir() else ():
+            if p.suffix in CACHE_SUFFIXES and p.is_file():
+                with contextlib.suppress(OSError):
+                    p.unlink()
+                    removed += 1
     return removed
 
 
 @contextlib.contextmanager
-def located(folder: Path = _HERE, base: Path | None = None) -> Iterator[Path]:
+def located(folder: Path = _HERE, base: Path | None = None) -> Iterator[Path | None]:
     """Point numba at this version's cache directory while the kernels are decorated.
+
+    numba reads its setting once per process for everything decorated meanwhile: a
+    function another thread decorates during this block is cached there too.
 
     Args:
         folder: the kernel sources (default: this package's).
         base: the parent of the ``multipreview-kernels-*`` directories (default: :func:`base_dir`).
 
     Yields:
-        ``base/multipreview-kernels-<digest>``, the directory numba caches the kernels in.
+        ``base/multipreview-kernels-<digest>``, the directory numba caches the kernels
+        in; None when no base is writable (numba's setting is then left as it is, and
+        numba caches nothing it cannot write).
     """
     base = base_dir(folder) if base is None else base
+    if base is None:
+        yield None
+        return
     here = base / f"multipreview-kernels-{sources_digest(folder)[:16]}"
     here.mkdir(parents=True, exist_ok=True)
-    remove_other_versions(base, here)
+    remove_other_versions(base, here, folder)
     config = _config()
     previous, config.CACHE_DIR = config.CACHE_DIR, str(here)
     try:
