@@ -42,20 +42,17 @@ class Compiles(event.Listener):
     """numba's compile events: the outermost ones (a kernel called from Python) timed."""
 
     def __init__(self) -> None:
-        self.depth = 0
-        self.started: list[float] = []
+        self.started: list[float] = []  # the compiles in progress, outermost first
         self.top: list[tuple[str, float]] = []
 
     def on_start(self, ev: event.Event) -> None:
         """A compile starts (nested in its caller's, if any)."""
-        self.depth += 1
         self.started.append(time.perf_counter())
 
     def on_end(self, ev: event.Event) -> None:
         """A compile ends: an outermost one is recorded with its seconds."""
-        self.depth -= 1
         seconds = time.perf_counter() - self.started.pop()
-        if self.depth == 0:
+        if not self.started:
             func = ev.data["dispatcher"].py_func
             self.top.append((f"{func.__module__}.{func.__qualname__}", seconds))
 

@@ -150,3 +150,21 @@ def test_the_ga_kernels_get_writeable_arrays_from_a_scenario_s_chart(monkeypatch
     for k in range(2):
         ctrl.stages(ControlState(0.01 * k, state.conf))
     assert all(s and all(s) for s in seen.values()), seen
+
+
+def test_the_check_s_budget_has_one_type_whole_or_chunked(pa10):
+    """``check_move`` passes ``move_step`` no literal budget (numba would compile it a
+    second time, typed ``Literal[int]``): whole and chunked checks share one type."""
+    scen, ctrl = pa10
+    check = TransitionCheck(ctrl.field, ctrl.path, ctrl.gains.K_v)
+    assert check.moves is not None
+    q_a = scen.initial_configuration
+    sol = ctrl.field.configurations(q_a[None, ctrl.field.redundant_index] + 0.05,
+                                    scen.path.target(0.5), q_a[None])  # fmt: skip
+    for chunk in (None, 4):
+        ctrl.field.work.chunk = chunk
+        try:
+            check.moves.check(q_a, 0.0, sol.Q[0], 0.5)
+        finally:
+            ctrl.field.work.chunk = None
+    assert {str(sig[-1]) for sig in KT.move_step.signatures} == {"int64"}

@@ -28,6 +28,7 @@ from multipreview.chart import (
 from multipreview.errors import MultipreviewError
 from multipreview.evaluator import Evaluator
 from multipreview.evaluator.fast import FastEvaluator, analytic_distances
+from multipreview.kernels import NO_BUDGET
 from multipreview.kernels import field as kf
 from multipreview.kinematics import TaskSpace
 from multipreview.robot import Robot
@@ -74,7 +75,7 @@ class WorkCounter:
 
     def budget(self) -> int:
         """Rows the next chunked call may solve: ``chunk``, at least 1; no limit without one."""
-        return 2**62 if self.chunk is None else max(int(self.chunk), 1)
+        return NO_BUDGET if self.chunk is None else max(int(self.chunk), 1)
 
     def set(self, rows: int) -> None:
         """Record the new count, then tell the watcher."""

@@ -55,6 +55,10 @@ CONVERGED, JOINT_LIMIT, NO_CONVERGENCE = 0, 1, 2
 #: :mod:`~multipreview.kernels.hull`); ``OBS_OTHER`` (a mesh) is left to Coal.
 OBS_BOX, OBS_SPHERE, OBS_CAPSULE, OBS_CYLINDER, OBS_OTHER = 0, 1, 2, 3, -1
 
+#: A kernel call's budget of rows when there is none (``WorkCounter.budget``; passed to a
+#: kernel as ``np.int64``: a literal argument would compile another signature).
+NO_BUDGET = 2**62
+
 #: ``njit`` options of a kernel that allocates nothing: no reference counting
 #: (``_nrt`` is numba's flag for it).
 NO_NRT: dict[str, Any] = {"_nrt": False}

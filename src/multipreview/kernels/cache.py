@@ -30,7 +30,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-_HERE = Path(__file__).resolve().parent
+_HERE = Path(os.path.abspath(__file__)).parent  # as numba names the sources (not resolved)
 
 #: numba's cache files: an index per source file and one data file per signature.
 CACHE_SUFFIXES = (".nbi", ".nbc")

@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from multipreview.kernels import CONVERGED, NO_NRT
+from multipreview.kernels import CONVERGED, NO_BUDGET, NO_NRT
 from multipreview.kernels.amsip import AmsipProblem
 from multipreview.kernels.chart import ChartProblem, chart_newton
 from multipreview.kernels.distance import link_distances
@@ -338,5 +338,5 @@ def check_move(q_a, t_a, q_b, t_b, mp):
     reachable, run = move_begin(q_a, t_a, q_b, t_b, mp)
     if not reachable:
         return False, False, 0, np.inf
-    verdict, run, _ = move_step(q_a, t_a, q_b, t_b, mp, run, 2**62)
+    verdict, run, _ = move_step(q_a, t_a, q_b, t_b, mp, run, np.int64(NO_BUDGET))
     return verdict == SAFE, True, run.counts[1], run.d.min()
